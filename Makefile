@@ -1,0 +1,35 @@
+# graspflow: every target installs what it needs into .venv first.
+PYTHON ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+CONFIG ?= configs/default.yaml
+
+.PHONY: install test test-slow lint bench reproduce-paper clean
+
+$(STAMP): pyproject.toml requirements.lock
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+install: $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -m slow
+
+lint: $(STAMP)
+	$(BIN)/ruff check graspflow stages tests bench
+	$(BIN)/ruff format --check graspflow stages tests bench
+
+bench: $(STAMP)
+	$(BIN)/python -m bench --out bench-results
+
+reproduce-paper: $(STAMP)
+	$(BIN)/graspflow run $(CONFIG)
+
+clean:
+	rm -rf runs bench-results .pytest_cache

@@ -1,0 +1,1 @@
+"""Benchmarks: ``python -m bench --out bench-results`` writes one JSON file per figure."""

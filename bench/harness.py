@@ -1,0 +1,85 @@
+"""The benchmark harness: every figure is measured against a baseline run in the same process.
+
+A figure is a JSON file ``<out>/<name>.json`` with ``name, value, unit, higher_is_better, baseline,
+baseline_value, ratio, python, date``. ``ratio`` is how many times better graspflow is than the
+baseline (``value / baseline_value`` when higher is better, the inverse otherwise), so that a ratio
+stays meaningful on a shared, noisy machine where absolute seconds drift.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Figure:
+    name: str
+    value: float
+    unit: str
+    higher_is_better: bool
+    baseline: str
+    baseline_value: float
+    ratio: float
+    python: str
+    date: str
+    notes: str = ""
+
+
+BENCHMARKS: dict[str, Callable[[], list[Figure]]] = {}
+
+
+def benchmark(function: Callable[[], list[Figure]]) -> Callable[[], list[Figure]]:
+    """Register a function that measures one or more figures."""
+    BENCHMARKS[function.__name__] = function
+    return function
+
+
+def figure(
+    name: str,
+    value: float,
+    unit: str,
+    *,
+    higher_is_better: bool,
+    baseline: str,
+    baseline_value: float,
+    notes: str = "",
+) -> Figure:
+    ratio = value / baseline_value if higher_is_better else baseline_value / value
+    return Figure(
+        name,
+        float(value),
+        unit,
+        higher_is_better,
+        baseline,
+        float(baseline_value),
+        float(ratio),
+        platform.python_version(),
+        _dt.date.today().isoformat(),
+        notes,
+    )
+
+
+def best_of(function: Callable[[], object], repeats: int = 3) -> float:
+    """Fastest wall time of ``repeats`` calls: the least disturbed by other load on the machine."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def write(figures: list[Figure], out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fig in figures:
+        path = out / f"{fig.name}.json"
+        path.write_text(json.dumps(asdict(fig), indent=2) + "\n")
+        paths.append(path)
+    return paths

@@ -1,0 +1,13 @@
+# Ingest the real recordings that sit beside the project in ../shared (not part of the repository).
+# Run from the project root:  graspflow run configs/real_recordings.yaml
+ingest:
+  sources:
+    - kind: qualisys_tsv
+      path: ../../shared/data/dfki_qualisys/recording.tsv
+      subject: dfki
+      object: pillow
+    - kind: contactpose
+      path: ../../shared/data/contactpose
+      index: ../../shared/data/contactpose/datapoints.json
+    - kind: icub_grasp
+      path: ../../shared/data/icub_grasp/iCubGraspDataset

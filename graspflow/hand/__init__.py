@@ -1,0 +1,1 @@
+"""Hand models: joint names, keypoint layouts and (later) kinematics."""

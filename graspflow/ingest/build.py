@@ -1,0 +1,526 @@
+"""Read every configured source and assemble the ingest tables.
+
+Tables (all identity columns first, then wide value columns, SI units):
+
+- ``markers``: one row per frame of a marker recording; ``<marker>_x/_y/_z`` float32 metres.
+- ``keypoints``: one row per valid hand of a static grasp (ContactPose); ``<keypoint>_x/_y/_z`` metres.
+- ``joint_angles``: one row per frame of an angle source (glove tables, robot logs); radians.
+- ``tactile``: fingertip contact and taxel readings of robot logs that have them (iCub).
+- ``trials``: one row per trial: what was grasped, how, and from which file (with its sha256).
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections import defaultdict
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from graspflow.errors import InputError
+from graspflow.hand.joints import ICUB9, ICUB_FINGERS, ICUB_TAXELS_PER_FINGERTIP, OPENPOSE21, all_known_joints
+from graspflow.ingest.config import (
+    C3DSource,
+    ContactPoseSource,
+    CSVMarkerSource,
+    ICubGraspSource,
+    IngestConfig,
+    JointAnglesSource,
+    QualisysTSVSource,
+)
+from graspflow.ingest.segmentation import Segment, segment
+from graspflow.io.artifacts import Column, Table
+from graspflow.io.c3d import read_c3d
+from graspflow.io.contactpose import (
+    find_annotation_files,
+    read_contactpose_annotation,
+    read_contactpose_index,
+)
+from graspflow.io.csv_markers import read_marker_csv
+from graspflow.io.hashing import sha256_file
+from graspflow.io.icub import find_icub_files, read_icub_grasp
+from graspflow.io.joint_tables import read_angle_table, read_mat_array
+from graspflow.io.markers import MarkerRecording, check_markers, check_time_stamps
+from graspflow.io.qualisys import read_qualisys_tsv
+
+IDENTITY = ("subject", "session", "trial")
+AXES = ("x", "y", "z")
+
+TRIAL_COLUMNS: dict[str, Column] = {
+    "subject": Column("", "subject id"),
+    "session": Column("", "recording session"),
+    "trial": Column("", "trial number, unique within subject and session"),
+    "source": Column("", "name of the config source the trial came from"),
+    "kind": Column("", "reader used (ingest source kind)"),
+    "object": Column("", "grasped object"),
+    "intent": Column("", "task intent (e.g. use, handoff)"),
+    "label": Column("", "grasp label if known"),
+    "hand": Column("", "hands recorded: left, right or left+right"),
+    "repetition": Column("", "repetition number in the source (iCub file name); -1 if none"),
+    "start_s": Column("s", "trial start on the recording clock"),
+    "end_s": Column("s", "trial end on the recording clock"),
+    "n_frames": Column("", "frames in the trial"),
+    "rate_hz": Column("Hz", "sampling rate; NaN if the source does not state one"),
+    "source_file": Column("", "file the trial was read from"),
+    "source_sha256": Column("", "sha256 of that file"),
+}
+
+
+@dataclass
+class IngestResult:
+    """What ``ingest`` produced: tables by artifact name, the files read, and a summary per source."""
+
+    tables: dict[str, Table]
+    inputs: dict[str, str]
+    summary: list[str] = field(default_factory=list)
+
+
+@dataclass
+class _Block:
+    """Rows of one trial for a per-frame table, before the wide table is built."""
+
+    ids: tuple[str, int, int]
+    time_s: np.ndarray
+    values: dict[str, np.ndarray]
+    extra: dict[str, object] = field(default_factory=dict)
+
+
+class _Collector:
+    def __init__(self) -> None:
+        self.blocks: dict[str, list[_Block]] = defaultdict(list)
+        self.trials: list[dict[str, object]] = []
+        self.inputs: dict[str, str] = {}
+        self._next_trial: dict[tuple[str, int], int] = defaultdict(int)
+
+    def new_trial(self, subject: str, session: int) -> int:
+        self._next_trial[(subject, session)] += 1
+        return self._next_trial[(subject, session)]
+
+    def file_hash(self, path: Path) -> str:
+        key = str(path)
+        if key not in self.inputs:
+            self.inputs[key] = sha256_file(path)
+        return self.inputs[key]
+
+    def add_trial(self, source, kind, path, subject, session, trial, **facts) -> None:
+        row = {
+            "subject": subject,
+            "session": session,
+            "trial": trial,
+            "source": source,
+            "kind": kind,
+            "object": None,
+            "intent": None,
+            "label": None,
+            "hand": None,
+            "repetition": -1,
+            "start_s": np.nan,
+            "end_s": np.nan,
+            "n_frames": 0,
+            "rate_hz": np.nan,
+            "source_file": str(path),
+            "source_sha256": self.file_hash(path),
+        }
+        row.update({k: v for k, v in facts.items() if v is not None})
+        self.trials.append(row)
+
+
+def ingest(config: IngestConfig, progress: Callable[[Iterator], Iterator] | None = None) -> IngestResult:
+    """Read all sources of an ``ingest:`` section and build its tables (nothing is written here)."""
+    collector = _Collector()
+    summary: list[str] = []
+    sources = list(config.sources)
+    iterator = progress(iter(sources)) if progress else iter(sources)
+    for source in iterator:
+        name = source.name or source.path.name
+        if isinstance(source, C3DSource | QualisysTSVSource | CSVMarkerSource):
+            summary.append(_ingest_markers(source, name, collector))
+        elif isinstance(source, ContactPoseSource):
+            summary.append(_ingest_contactpose(source, name, collector))
+        elif isinstance(source, JointAnglesSource):
+            summary.append(_ingest_joint_angles(source, name, collector))
+        elif isinstance(source, ICubGraspSource):
+            summary.append(_ingest_icub(source, name, collector))
+        else:  # pragma: no cover - the config union and this dispatch are kept in step
+            raise TypeError(f"no reader for {source!r}")
+    tables = _assemble(collector)
+    return IngestResult(tables, collector.inputs, summary)
+
+
+# --- marker recordings ----------------------------------------------------------------------------
+def _read_markers(source) -> tuple[MarkerRecording, str]:
+    if isinstance(source, C3DSource):
+        return read_c3d(source.path, units=source.units), source.units
+    if isinstance(source, QualisysTSVSource):
+        return read_qualisys_tsv(source.path, units=source.units), source.units
+    columns = source.columns or {
+        marker: tuple(source.pattern.format(marker=marker, axis=axis) for axis in source.axes)
+        for marker in source.markers
+    }
+    recording = read_marker_csv(
+        source.path,
+        columns=columns,
+        units=source.units,
+        time_column=source.time_column,
+        rate_hz=source.rate_hz,
+        delimiter=source.delimiter,
+    )
+    return recording, source.units
+
+
+def _ingest_markers(source, name: str, out: _Collector) -> str:
+    if not source.path.is_file():
+        raise InputError(f"{source.path}: expected a file, got a folder")
+    recording, units = _read_markers(source)
+    selected = source.markers if not isinstance(source, CSVMarkerSource) else None
+    recording = recording.select(selected)
+    check_markers(recording, units)
+    subject = source.subject or source.path.stem
+    segments = segment(recording.time_s, source.segmentation, source.path)
+    for seg in segments:
+        trial = out.new_trial(subject, source.session)
+        frames = slice(seg.start, seg.stop)
+        values = {
+            f"{label}_{axis}": recording.positions_m[frames, m, a].astype(np.float32)
+            for m, label in enumerate(recording.labels)
+            for a, axis in enumerate(AXES)
+        }
+        out.blocks["markers"].append(_Block((subject, source.session, trial), recording.time_s[frames], values))
+        out.add_trial(
+            name,
+            source.kind,
+            source.path,
+            subject,
+            source.session,
+            trial,
+            object=seg.object or source.object,
+            intent=seg.intent or source.intent,
+            label=seg.label or source.label,
+            start_s=float(recording.time_s[seg.start]),
+            end_s=float(recording.time_s[seg.stop - 1]) + 1.0 / recording.rate_hz,
+            n_frames=seg.stop - seg.start,
+            rate_hz=recording.rate_hz,
+        )
+    gaps = float(np.isnan(recording.positions_m).any(axis=2).mean())
+    return (
+        f"{name}: {recording.n_frames} frames x {len(recording.labels)} markers at {recording.rate_hz:g} Hz, "
+        f"{len(segments)} trial(s), {100 * gaps:.1f} % marker samples missing"
+    )
+
+
+# --- ContactPose ----------------------------------------------------------------------------------
+def _ingest_contactpose(source: ContactPoseSource, name: str, out: _Collector) -> str:
+    if source.subject is not None:
+        raise InputError(f"{source.path}: ContactPose sources take the subject from each grasp; remove 'subject'")
+    grasps = {}
+    dropped = 0
+    for path in find_annotation_files(source.path):
+        grasp = read_contactpose_annotation(path)
+        key = (grasp.participant, grasp.object, grasp.intent)
+        if key in grasps:
+            dropped += 1
+            # Two schema versions of one grasp: keep the newer one, which has per-hand 'moving' flags.
+            if grasps[key].has_moving_flags or not grasp.has_moving_flags:
+                continue
+        grasps[key] = grasp
+    if source.index is not None:
+        index = read_contactpose_index(source.index)
+        known = set(index.itertuples(index=False, name=None))
+        missing = [key for key in grasps if key not in known]
+        if missing:
+            p, o, i = missing[0]
+            raise InputError(f"{source.index}: the index has no grasp participant {p}, {o}, {i}")
+        out.file_hash(source.index)
+    n_hands = 0
+    for (participant, obj, intent), grasp in sorted(grasps.items()):
+        subject = str(participant)
+        hands = [h for h in grasp.hands if h.side in source.hands]
+        if not hands:
+            continue
+        trial = out.new_trial(subject, source.session)
+        for hand in hands:
+            values = {
+                f"{kp}_{axis}": np.array([hand.joints_m[k, a]], dtype=np.float32)
+                for k, kp in enumerate(OPENPOSE21)
+                for a, axis in enumerate(AXES)
+            }
+            extra = {"hand": hand.side, "moving": np.nan if hand.moving is None else float(hand.moving)}
+            out.blocks["keypoints"].append(_Block((subject, source.session, trial), np.array([np.nan]), values, extra))
+            n_hands += 1
+        out.add_trial(
+            name,
+            source.kind,
+            grasp.source,
+            subject,
+            source.session,
+            trial,
+            object=obj,
+            intent=intent,
+            label=source.label,
+            n_frames=1,
+            hand="+".join(h.side for h in hands),
+        )
+    note = f", {dropped} duplicate file(s) of the same grasp skipped" if dropped else ""
+    return f"{name}: {len(grasps)} grasp(s), {n_hands} valid hand(s) of 21 keypoints{note}"
+
+
+# --- joint-angle tables ---------------------------------------------------------------------------
+def _check_joint_names(names: list[str], path: Path) -> None:
+    known = all_known_joints()
+    for joint in names:
+        if joint not in known:
+            close = difflib.get_close_matches(joint, known, n=1)
+            raise InputError(
+                f"{path}: '{joint}' is not a graspflow joint name",
+                hint=f"did you mean '{close[0]}'?" if close else "see the joint names in DESIGN.md",
+            )
+
+
+def _ingest_joint_angles(source: JointAnglesSource, name: str, out: _Collector) -> str:
+    path = source.path
+    to_rad = np.pi / 180.0 if source.units == "deg" else 1.0
+    if path.suffix.lower() == ".mat":
+        array = read_mat_array(path, source.variable)
+        joints = list(source.columns)
+        if array.shape[1] != len(joints):
+            raise InputError(
+                f"{path}: '{source.variable}' has {array.shape[1]} columns but {len(joints)} joint names are given"
+            )
+        frame = pd.DataFrame(array, columns=joints)
+        rename = {j: j for j in joints}
+    else:
+        frame = read_angle_table(path)
+        rename = dict(source.columns)
+    joints = list(rename.values())
+    _check_joint_names(joints, path)
+    layout = [
+        c
+        for c in (
+            source.time_column,
+            source.subject_column,
+            source.trial_column,
+            source.object_column,
+            source.label_column,
+        )
+        if c
+    ]
+    missing = [c for c in [*rename, *layout] if c not in frame.columns]
+    if missing:
+        raise InputError(
+            f"{path}: column(s) {', '.join(map(str, missing[:5]))} named in the config are not in the file",
+            hint=f"the file has: {', '.join(map(str, frame.columns[:12]))}",
+        )
+    try:
+        angles = frame[list(rename)].apply(pd.to_numeric).to_numpy(np.float64) * to_rad
+    except (ValueError, TypeError) as exc:
+        raise InputError(f"{path}: joint-angle columns must be numbers ({exc})") from exc
+    if np.isnan(angles).all(axis=0).any():
+        bad = joints[int(np.flatnonzero(np.isnan(angles).all(axis=0))[0])]
+        raise InputError(f"{path}: joint {bad} is missing (NaN) in every frame")
+    if np.nanmax(np.abs(angles), initial=0.0) > 2 * np.pi:
+        raise InputError(
+            f"{path}: angles up to {np.nanmax(np.abs(angles)):.4g} rad are not joint angles; "
+            f"are degrees declared as radians?",
+            hint="set units: deg for this source",
+        )
+    if len(frame) == 0:
+        raise InputError(f"{path}: the joint-angle table has no rows")
+    if source.time_column:
+        time = pd.to_numeric(frame[source.time_column], errors="coerce").to_numpy(np.float64)
+    elif source.rate_hz:
+        time = np.arange(len(frame)) / source.rate_hz
+    else:
+        time = np.full(len(frame), np.nan)
+    rate = source.rate_hz or (float(1.0 / np.median(np.diff(time))) if source.time_column and len(time) > 1 else np.nan)
+
+    n_trials = 0
+    for subject, rows, seg in _angle_trials(source, frame, time):
+        if source.time_column:
+            check_time_stamps(time[rows], path)
+        trial = out.new_trial(subject, source.session)
+        values = {joint: angles[rows, j] for j, joint in enumerate(joints)}
+        out.blocks["joint_angles"].append(_Block((subject, source.session, trial), time[rows], values))
+        first = frame.iloc[rows[0]]
+
+        def pick(column, fallback, first=first):
+            return str(first[column]) if column and not pd.isna(first[column]) else fallback
+
+        period = 1.0 / rate if np.isfinite(rate) else 0.0
+        out.add_trial(
+            name,
+            source.kind,
+            path,
+            subject,
+            source.session,
+            trial,
+            object=pick(source.object_column, seg.object or source.object),
+            intent=seg.intent or source.intent,
+            label=pick(source.label_column, seg.label or source.label),
+            start_s=float(time[rows[0]]),
+            end_s=float(time[rows[-1]] + period),
+            n_frames=len(rows),
+            rate_hz=rate,
+        )
+        n_trials += 1
+    return f"{name}: {len(frame)} frames x {len(joints)} joints, {n_trials} trial(s)"
+
+
+def _angle_trials(source: JointAnglesSource, frame: pd.DataFrame, time: np.ndarray):
+    """Trials of an angle table: by its subject/trial columns, else by the source's segmentation."""
+    if source.trial_column or source.subject_column:
+        if source.segmentation.kind != "whole":
+            raise InputError(f"{source.path}: use either trial/subject columns or a segmentation, not both")
+        keys = pd.DataFrame(
+            {
+                "subject": frame[source.subject_column].astype(str)
+                if source.subject_column
+                else (source.subject or source.path.stem),
+                "trial": frame[source.trial_column] if source.trial_column else 0,
+            }
+        )
+        for (subject, _), rows in keys.groupby(["subject", "trial"], sort=False):
+            yield str(subject), rows.index.to_numpy(), Segment(0, 0)
+        return
+    for seg in segment(time, source.segmentation, source.path):
+        if seg.stop > seg.start:
+            yield source.subject or source.path.stem, np.arange(seg.start, seg.stop), seg
+
+
+# --- iCub Grasp Dataset ---------------------------------------------------------------------------
+def _ingest_icub(source: ICubGraspSource, name: str, out: _Collector) -> str:
+    files = find_icub_files(source.path)
+    subject = source.subject or "icub"
+    rate = source.rate_hz or np.nan
+    n_slices = 0
+    kept = 0
+    for path in files:
+        grasp = read_icub_grasp(path)
+        if source.objects is not None and grasp.object not in source.objects:
+            continue
+        trial = out.new_trial(subject, source.session)
+        n = grasp.encoders_deg.shape[0]
+        time = np.arange(n) / rate if np.isfinite(rate) else np.full(n, np.nan)
+        ids = (subject, source.session, trial)
+        angles = np.deg2rad(grasp.encoders_deg)
+        out.blocks["joint_angles"].append(_Block(ids, time, {j: angles[:, k] for k, j in enumerate(ICUB9)}))
+        tactile = {f"{finger}_contact": grasp.fingertip_contact[:, f] for f, finger in enumerate(ICUB_FINGERS)}
+        tactile.update(
+            {
+                f"{finger}_taxel{t:02d}": grasp.taxels[:, f, t]
+                for f, finger in enumerate(ICUB_FINGERS)
+                for t in range(ICUB_TAXELS_PER_FINGERTIP)
+            }
+        )
+        out.blocks["tactile"].append(_Block(ids, time, tactile))
+        out.add_trial(
+            name,
+            source.kind,
+            path,
+            subject,
+            source.session,
+            trial,
+            object=grasp.object,
+            intent=source.intent,
+            label=source.label,
+            repetition=grasp.repetition,
+            hand="right",
+            n_frames=n,
+            rate_hz=rate,
+            start_s=0.0 if np.isfinite(rate) else np.nan,
+            end_s=n / rate if np.isfinite(rate) else np.nan,
+        )
+        n_slices += n
+        kept += 1
+    if kept == 0:
+        raise InputError(f"{source.path}: no iCub grasp files left after the objects filter {source.objects}")
+    return f"{name}: {kept} grasp file(s), {n_slices} time slices of 9 encoders + 65 tactile values"
+
+
+# --- wide tables ----------------------------------------------------------------------------------
+_VALUE_UNITS = {
+    "markers": ("m", "marker position in the lab frame", np.float32),
+    "keypoints": ("m", "hand keypoint position (OpenPose 21 layout)", np.float32),
+    "joint_angles": ("rad", "joint angle", np.float64),
+    "tactile": ("", "fingertip tactile reading (raw sensor units, 255 = no pressure)", np.float64),
+}
+
+
+def _assemble(collector: _Collector) -> dict[str, Table]:
+    tables: dict[str, Table] = {}
+    for table_name, blocks in collector.blocks.items():
+        unit, meaning, dtype = _VALUE_UNITS[table_name]
+        value_columns = list(dict.fromkeys(c for b in blocks for c in b.values))
+        extra_columns = list(dict.fromkeys(c for b in blocks for c in b.extra))
+        sizes = [len(b.time_s) for b in blocks]
+        total = int(sum(sizes))
+        data: dict[str, np.ndarray] = {
+            "subject": np.repeat(np.array([b.ids[0] for b in blocks], dtype=object), sizes),
+            "session": np.repeat(np.array([b.ids[1] for b in blocks], dtype=np.int64), sizes),
+            "trial": np.repeat(np.array([b.ids[2] for b in blocks], dtype=np.int64), sizes),
+            "frame": np.concatenate([np.arange(n, dtype=np.int64) for n in sizes]),
+        }
+        for column in extra_columns:
+            data[column] = np.repeat(np.array([b.extra.get(column) for b in blocks], dtype=object), sizes)
+        data["time_s"] = np.concatenate([b.time_s for b in blocks]).astype(np.float64)
+        for column in value_columns:
+            filled = np.full(total, np.nan, dtype=dtype)
+            offset = 0
+            for block, n in zip(blocks, sizes, strict=True):
+                if column in block.values:
+                    filled[offset : offset + n] = block.values[column]
+                offset += n
+            data[column] = filled
+        frame = pd.DataFrame(data)
+        for column in extra_columns:
+            if all(isinstance(v, float) for v in frame[column]):
+                frame[column] = frame[column].astype(np.float64)
+        columns = {
+            "subject": Column("", "subject id"),
+            "session": Column("", "recording session"),
+            "trial": Column("", "trial number"),
+            "frame": Column("", "frame index within the trial"),
+            "time_s": Column("s", "time on the recording clock (NaN if the source has none)"),
+        }
+        if "hand" in extra_columns:
+            columns["hand"] = Column("", "left or right hand")
+        if "moving" in extra_columns:
+            columns["moving"] = Column("", "1 if this hand moved the object (ContactPose), NaN if unknown")
+        columns.update({c: Column(unit, meaning) for c in value_columns})
+        tables[table_name] = Table(frame, columns)
+    trials = pd.DataFrame(collector.trials, columns=list(TRIAL_COLUMNS))
+    trials = trials.astype(
+        {
+            "object": "string",
+            "intent": "string",
+            "label": "string",
+            "hand": "string",
+            "session": np.int64,
+            "trial": np.int64,
+            "repetition": np.int64,
+            "n_frames": np.int64,
+            "start_s": np.float64,
+            "end_s": np.float64,
+            "rate_hz": np.float64,
+        }
+    )
+    tables["trials"] = Table(trials, TRIAL_COLUMNS)
+    return tables
+
+
+def ingest_input_files(config: IngestConfig) -> list[Path]:
+    """Every file the ingest section reads, in a stable order (for provenance and staleness)."""
+    files: list[Path] = []
+    for source in config.sources:
+        if isinstance(source, ContactPoseSource):
+            files += find_annotation_files(source.path)
+            files += [source.index] if source.index else []
+        elif isinstance(source, ICubGraspSource):
+            files += find_icub_files(source.path)
+        else:
+            files.append(source.path)
+            table = getattr(getattr(source, "segmentation", None), "path", None)
+            files += [table] if table else []
+    return list(dict.fromkeys(files))

@@ -1,0 +1,1 @@
+"""Readers of real recording formats and the artifact store: the only code that touches files."""

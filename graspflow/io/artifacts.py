@@ -1,0 +1,215 @@
+"""The artifact store: every Parquet read and write in graspflow goes through here.
+
+Layout and rules (DESIGN.md, "Artifacts"):
+
+- one table per file, ``<run_dir>/<stage>/<table>.parquet``, written with zstd and byte-stream-split
+  encoding for float columns (it makes float32 marker positions compress about twice as well);
+- provenance as JSON under the schema metadata key ``graspflow``;
+- all tables of one stage are committed together: each is written to a temporary file in the
+  destination folder first and only when all of them are complete are they renamed into place, so a
+  failing or killed stage leaves the previous artifacts readable and unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from graspflow.errors import ArtifactError
+
+METADATA_KEY = b"graspflow"
+PARQUET_SUFFIX = ".parquet"
+
+
+@dataclass(frozen=True)
+class Column:
+    """Unit and meaning of one column, stored with the artifact."""
+
+    unit: str
+    meaning: str = ""
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """What produced an artifact, enough to decide whether it is stale.
+
+    ``inputs`` maps each input (an upstream artifact or a source recording) to its sha256;
+    ``outputs`` lists every table the stage wrote in the same commit, so a partial set is detectable.
+    """
+
+    stage: str
+    graspflow_version: str
+    code_version: str
+    config_sha256: str
+    inputs: dict[str, str]
+    outputs: tuple[str, ...]
+    seed: int | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self, table: str, columns: Mapping[str, Column]) -> str:
+        block = asdict(self)
+        block["outputs"] = list(self.outputs)
+        block["table"] = table
+        block["columns"] = {name: asdict(col) for name, col in columns.items()}
+        return json.dumps(block, sort_keys=True)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table to write: its rows, plus the unit and meaning of its columns."""
+
+    frame: pd.DataFrame
+    columns: Mapping[str, Column] = field(default_factory=dict)
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+
+def artifact_path(stage_dir: str | Path, table: str) -> Path:
+    return Path(stage_dir) / f"{table}{PARQUET_SUFFIX}"
+
+
+def ensure_writable(folder: str | Path) -> Path:
+    """Create ``folder`` (and parents) and prove a file can be created there, before any work starts."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".write-probe-{os.getpid()}-{secrets.token_hex(4)}"
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        raise ArtifactError(
+            f"{folder}: output folder is not writable ({exc.strerror or exc})",
+            hint="set run_dir in the config to a folder you can write to",
+        ) from exc
+    return folder
+
+
+def _to_arrow(frame: pd.DataFrame) -> pa.Table:
+    bad = [c for c in frame.columns if not isinstance(c, str)]
+    if bad:
+        raise TypeError(f"artifact columns must be strings, got {bad[:3]}")
+    return pa.Table.from_pandas(frame, preserve_index=False)
+
+
+def _write_parquet(table: pa.Table, path: Path) -> None:
+    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
+    others = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
+    pq.write_table(
+        table,
+        path,
+        compression="zstd",
+        # Byte-stream-split and dictionary encoding exclude each other: floats get the first.
+        use_dictionary=others or False,
+        use_byte_stream_split=floats or False,
+        write_statistics=True,
+    )
+    # Make the bytes durable before the rename publishes them.
+    with open(path, "rb") as stream:
+        os.fsync(stream.fileno())
+
+
+def write_tables(
+    stage_dir: str | Path,
+    tables: Mapping[str, Table],
+    provenance: Provenance,
+    *,
+    prune: bool = True,
+) -> dict[str, Path]:
+    """Write all ``tables`` of one stage, all or nothing.
+
+    Every table goes to a temporary file beside its destination; only after all of them are written
+    are they renamed into place (``os.replace`` is atomic on POSIX). On any failure the temporary
+    files are removed and the previous artifacts stay as they were. With ``prune``, artifacts of an
+    earlier run that this run no longer produces are removed, so the folder holds one consistent set.
+    """
+    stage_dir = ensure_writable(stage_dir)
+    if set(provenance.outputs) != set(tables):
+        raise ValueError(f"provenance lists {sorted(provenance.outputs)} but tables are {sorted(tables)}")
+    token = f"{os.getpid()}-{secrets.token_hex(4)}"
+    pending: list[tuple[Path, Path]] = []
+    try:
+        for name, item in tables.items():
+            arrow = _to_arrow(item.frame)
+            unknown = set(item.columns) - set(arrow.column_names)
+            if unknown:
+                raise ValueError(f"table {name!r}: units given for missing columns {sorted(unknown)}")
+            prov = provenance if not item.extra else _with_extra(provenance, item.extra)
+            meta = dict(arrow.schema.metadata or {})
+            meta[METADATA_KEY] = prov.to_json(name, item.columns).encode()
+            arrow = arrow.replace_schema_metadata(meta)
+            final = artifact_path(stage_dir, name)
+            temporary = stage_dir / f".{final.name}.tmp-{token}"
+            pending.append((temporary, final))
+            _write_parquet(arrow, temporary)
+    except OSError as exc:
+        _discard(pending)
+        raise ArtifactError(f"{stage_dir}: cannot write artifacts ({exc.strerror or exc})") from exc
+    except BaseException:
+        _discard(pending)
+        raise
+    for temporary, final in pending:
+        os.replace(temporary, final)
+    if prune:
+        for old in stage_dir.glob(f"*{PARQUET_SUFFIX}"):
+            if old.stem not in tables:
+                old.unlink(missing_ok=True)
+    return {final.stem: final for _, final in pending}
+
+
+def _with_extra(provenance: Provenance, extra: Mapping[str, Any]) -> Provenance:
+    merged = dict(provenance.extra)
+    merged.update(extra)
+    return Provenance(**{**asdict(provenance), "outputs": provenance.outputs, "extra": merged})
+
+
+def _discard(pending: list[tuple[Path, Path]]) -> None:
+    for temporary, _ in pending:
+        temporary.unlink(missing_ok=True)
+
+
+def read_table(path: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
+    """Read an artifact as a DataFrame (optionally only some columns)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ArtifactError(f"{path}: artifact not found", hint="run the stage that writes it first")
+    try:
+        return pq.read_table(path, columns=columns).to_pandas()
+    except (pa.ArrowException, OSError) as exc:
+        raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
+
+
+def read_provenance(path: str | Path) -> dict[str, Any]:
+    """The provenance block of an artifact (empty dict if the file carries none)."""
+    path = Path(path)
+    try:
+        schema = pq.read_schema(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
+    raw = (schema.metadata or {}).get(METADATA_KEY)
+    return json.loads(raw) if raw else {}
+
+
+def describe(path: str | Path) -> dict[str, Any]:
+    """Schema, row count and provenance of an artifact, for ``graspflow inspect``."""
+    path = Path(path)
+    try:
+        parquet = pq.ParquetFile(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
+    schema = parquet.schema_arrow
+    return {
+        "path": str(path),
+        "rows": parquet.metadata.num_rows,
+        "row_groups": parquet.metadata.num_row_groups,
+        "size_bytes": path.stat().st_size,
+        "columns": [(f.name, str(f.type)) for f in schema],
+        "provenance": read_provenance(path),
+    }

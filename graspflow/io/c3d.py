@@ -1,0 +1,100 @@
+"""C3D marker files through ezc3d (https://github.com/pyomeca/ezc3d)."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import numpy as np
+
+from graspflow.errors import InputError
+from graspflow.io.markers import MarkerRecording, check_time_stamps, to_metres
+
+
+def read_c3d(path: str | Path, *, units: str = "auto") -> MarkerRecording:
+    """Read the 3-D points of a C3D file in metres.
+
+    Units come from ``POINT:UNITS`` unless ``units`` overrides them. A point with a negative residual
+    (the C3D convention for "not reconstructed") or NaN coordinates becomes NaN.
+    """
+    import ezc3d
+
+    path = Path(path)
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except (RuntimeError, OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a C3D file or truncated ({exc})") from exc
+    header = c3d["header"]["points"]
+    point = c3d["parameters"]["POINT"]
+    labels = tuple(str(label).strip() for label in point["LABELS"]["value"])
+    points = np.asarray(c3d["data"]["points"], dtype=np.float64)  # (4, n_markers, n_frames)
+    n_frames = points.shape[2]
+    expected = _declared_frames(path)
+    if n_frames == 0 or expected == 0:
+        raise InputError(f"{path}: the C3D file has zero frames")
+    # ezc3d silently returns the frames it could read: compare with what the header declares.
+    if expected is not None and n_frames < expected:
+        raise InputError(f"{path}: truncated C3D file: the header declares {expected} frames, {n_frames} are present")
+    if len(labels) != points.shape[1]:
+        raise InputError(f"{path}: {len(labels)} POINT:LABELS for {points.shape[1]} points")
+    rate = float(header["frame_rate"])
+    if not rate > 0:
+        raise InputError(f"{path}: POINT:RATE is {rate}, expected a positive frame rate")
+    declared = units if units != "auto" else _point_units(point, path)
+    xyz = np.transpose(points[:3], (2, 1, 0))  # (n_frames, n_markers, 3)
+    residuals = c3d["data"]["meta_points"]["residuals"]  # (1, n_markers, n_frames)
+    gap = np.transpose(np.asarray(residuals)[0] < 0)  # (n_frames, n_markers)
+    xyz = xyz.copy()
+    xyz[gap] = np.nan
+    time = (int(header["first_frame"]) + np.arange(n_frames)) / rate
+    check_time_stamps(time, path)
+    return MarkerRecording(labels, to_metres(xyz, declared, path), time, rate, path)
+
+
+def _declared_frames(path: Path) -> int | None:
+    """Frame count in the 512-byte C3D header (words 4 and 5), None when the 16-bit field saturates.
+
+    ezc3d rewrites the frame counts it returns to the frames it managed to read, so truncation can
+    only be seen in the raw header. Files with more than 65535 frames keep 65535 there.
+    """
+    with open(path, "rb") as stream:
+        header = stream.read(512)
+        stream.seek((header[0] - 1) * 512 + 3 if header else 0)
+        processor = stream.read(1)
+    big_endian = bool(processor) and processor[0] - 83 == 3  # 1 Intel, 2 DEC, 3 MIPS
+    first, last = struct.unpack(">HH" if big_endian else "<HH", header[6:10])
+    if last == 0xFFFF:
+        return None
+    return max(0, last - first + 1)
+
+
+def _point_units(point, path: Path) -> str:
+    value = point.get("UNITS", {}).get("value", [])
+    units = str(value[0]).strip() if len(value) else ""
+    if not units:
+        raise InputError(f"{path}: the C3D file has no POINT:UNITS", hint="set units: mm or m for this source")
+    return units
+
+
+def write_c3d(path: str | Path, labels: list[str], positions_m: np.ndarray, rate_hz: float) -> None:
+    """Write marker trajectories (n_frames, n_markers, 3 in metres, NaN = gap) as a C3D file in mm.
+
+    Used by the virtual lab, so that the default data goes through the same reader as users' files.
+    """
+    import ezc3d
+
+    positions_mm = np.asarray(positions_m, dtype=np.float64) * 1000.0
+    n_frames, n_markers, _ = positions_mm.shape
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [float(rate_hz)]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = tuple(labels)
+    c3d["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    data = np.ones((4, n_markers, n_frames))
+    data[:3] = np.transpose(positions_mm, (2, 1, 0))
+    c3d["data"]["points"] = data
+    residuals = np.zeros((1, n_markers, n_frames))
+    residuals[0][np.isnan(data[0])] = -1.0
+    c3d["data"]["meta_points"]["residuals"] = residuals
+    c3d["data"]["meta_points"]["camera_masks"] = np.zeros((7, n_markers, n_frames), dtype=bool)
+    del c3d["data"]["rotations"]
+    c3d.write(str(path))

@@ -1,0 +1,80 @@
+"""The iCub Grasp Dataset text format (Soh, Su and Demiris, IROS 2012).
+
+A file ``<object>_<n>.txt`` holds one grasp: a first line ``-10000``, then 7 lines per time slice:
+the 9 hand encoders (joints 7-15, degrees), ``max(255 - reading)`` per fingertip (5 values), and the
+12 taxel readings of each fingertip (thumb, index, middle, ring, little).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from graspflow.errors import InputError
+from graspflow.hand.joints import ICUB9, ICUB_FINGERS, ICUB_TAXELS_PER_FINGERTIP
+
+LINES_PER_SLICE = 7
+FIRST_LINE = "-10000"
+_FILE_NAME = re.compile(r"^(?P<object>.+)_(?P<repetition>\d+)$")
+
+
+@dataclass(frozen=True)
+class ICubGrasp:
+    object: str
+    repetition: int
+    encoders_deg: np.ndarray  # (n_slices, 9), in ICUB9 order
+    fingertip_contact: np.ndarray  # (n_slices, 5): max(255 - reading) per fingertip
+    taxels: np.ndarray  # (n_slices, 5, 12) raw readings, 255 = no pressure
+    source: Path
+
+
+def read_icub_grasp(path: str | Path) -> ICubGrasp:
+    path = Path(path)
+    match = _FILE_NAME.match(path.stem)
+    if not match:
+        raise InputError(f"{path}: file name is not <object>_<trial>.txt as in the iCub Grasp Dataset")
+    try:
+        lines = [line.strip() for line in path.read_text().splitlines()]
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not a text file ({exc})") from exc
+    while lines and not lines[-1]:
+        lines.pop()
+    if not lines or lines[0] != FIRST_LINE:
+        raise InputError(f"{path}: first line is not {FIRST_LINE} (not an iCub Grasp Dataset file?)")
+    body = lines[1:]
+    if not body or len(body) % LINES_PER_SLICE:
+        raise InputError(f"{path}: {len(body)} data lines, expected a positive multiple of {LINES_PER_SLICE}")
+    widths = (len(ICUB9), len(ICUB_FINGERS)) + (ICUB_TAXELS_PER_FINGERTIP,) * len(ICUB_FINGERS)
+    parsed: list[list[np.ndarray]] = [[] for _ in widths]
+    for number, line in enumerate(body):
+        slot = number % LINES_PER_SLICE
+        try:
+            values = np.array(line.split(), dtype=np.float64)
+        except ValueError as exc:
+            raise InputError(f"{path}: line {number + 2} has a value that is not a number") from exc
+        if values.size != widths[slot]:
+            raise InputError(f"{path}: line {number + 2} has {values.size} values, expected {widths[slot]}")
+        parsed[slot].append(values)
+    encoders = np.vstack(parsed[0])
+    contact = np.vstack(parsed[1])
+    taxels = np.stack([np.vstack(parsed[2 + f]) for f in range(len(ICUB_FINGERS))], axis=1)
+    return ICubGrasp(match["object"], int(match["repetition"]), encoders, contact, taxels, path)
+
+
+def find_icub_files(path: str | Path) -> list[Path]:
+    """``path`` if a file, else the dataset's ``*.txt`` files sorted by object then trial number."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    files = [p for p in path.glob("*.txt") if _FILE_NAME.match(p.stem) and p.name.lower() != "readme.txt"]
+    if not files:
+        raise InputError(f"{path}: no iCub Grasp Dataset files (<object>_<n>.txt) found")
+
+    def key(p: Path) -> tuple[str, int]:
+        m = _FILE_NAME.match(p.stem)
+        return (m["object"], int(m["repetition"]))
+
+    return sorted(files, key=key)

@@ -1,0 +1,102 @@
+"""Config loading: one-line errors naming file, key and problem; paths; canonical section hashes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from graspflow.config.loading import load_config
+from graspflow.errors import ConfigError
+
+
+@pytest.fixture
+def tsv(tmp_path) -> Path:
+    path = tmp_path / "rec.tsv"
+    path.write_text("placeholder")
+    return path
+
+
+BAD_CONFIGS = [
+    (
+        "ingest:\n  sources:\n    - kind: qualisys_tsv\n      pth: rec.tsv\n",
+        r"ingest\.sources\[0\]\.pth: unknown key 'pth' \(hint: did you mean 'path'\?\)",
+    ),
+    ("ingest:\n  sorces: []\n", r"ingest\.sorces: unknown key 'sorces' \(hint: did you mean 'sources'\?\)"),
+    ("fit: {}\n", r"fit: unknown key 'fit'"),
+    ("ingest:\n  sources:\n    - kind: c4d\n      path: rec.tsv\n", r"ingest\.sources\[0\]: .*'c4d'.*'c3d'"),
+    (
+        "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: nothere.tsv\n",
+        r"ingest\.sources\[0\]\.path: no such file or folder: .*nothere\.tsv",
+    ),
+    (
+        "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: rec.tsv\n      session: two\n",
+        r"ingest\.sources\[0\]\.session: .*integer.*got 'two'",
+    ),
+    (
+        "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: rec.tsv\n      units: inch\n",
+        r"ingest\.sources\[0\]\.units: .*'auto', 'mm' or 'm'",
+    ),
+    ("ingest:\n  sources: []\n", r"ingest\.sources: .*at least 1"),
+    (
+        "ingest:\n  sources:\n    - kind: qualisys_tsv\n",
+        r"ingest\.sources\[0\]\.path: required key is missing",
+    ),
+    ("ingest: [1, 2\n", r"line \d+: not valid YAML"),
+    ("- a\n- b\n", r"top level must be a mapping"),
+    ("seed: -1\n", r"seed: .*greater than or equal to 0"),
+    (
+        "ingest:\n  sources:\n    - kind: csv_markers\n      path: rec.tsv\n      units: mm\n      rate_hz: 100\n",
+        r"ingest\.sources\[0\]: give exactly one of 'columns'",
+    ),
+    (
+        "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: rec.tsv\n"
+        "      segmentation: {kind: fixed, interval_s: -12}\n",
+        r"ingest\.sources\[0\]\.segmentation\.interval_s: .*greater than 0",
+    ),
+]
+
+
+@pytest.mark.parametrize(("text", "message"), BAD_CONFIGS)
+def test_bad_config_gives_one_line_naming_file_and_key(tmp_path, tsv, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    line = info.value.one_line()
+    assert "\n" not in line
+    assert line.startswith(f"{path}: ")
+    assert __import__("re").search(message, line), line
+
+
+def test_missing_config_file(tmp_path):
+    with pytest.raises(ConfigError, match=r"missing\.yaml: config file not found"):
+        load_config(tmp_path / "missing.yaml")
+
+
+def test_relative_paths_resolve_against_the_config_folder_and_env_vars_expand(tmp_path, monkeypatch):
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "rec.tsv").write_text("x")
+    (tmp_path / "conf").mkdir()
+    monkeypatch.setenv("MY_DATA", str(tmp_path / "data"))
+    path = tmp_path / "conf" / "c.yaml"
+    path.write_text(
+        "ingest:\n  sources:\n"
+        "    - {kind: qualisys_tsv, path: ../data/rec.tsv}\n"
+        "    - {kind: qualisys_tsv, path: $MY_DATA/rec.tsv, name: second}\n"
+    )
+    config = load_config(path, cwd=tmp_path)
+    assert [s.path for s in config.ingest.sources] == [tmp_path / "data" / "rec.tsv"] * 2
+    assert config.run_dir == tmp_path / "runs" / "c"
+
+
+def test_section_hash_ignores_layout_and_defaults_but_not_values(tmp_path, tsv):
+    a = tmp_path / "a.yaml"
+    b = tmp_path / "b.yaml"
+    c = tmp_path / "c.yaml"
+    a.write_text("ingest:\n  sources:\n    - {kind: qualisys_tsv, path: rec.tsv, session: 1}\n")
+    b.write_text("# same thing, other layout\ningest:\n  sources:\n    - path: rec.tsv\n      kind: qualisys_tsv\n")
+    c.write_text("ingest:\n  sources:\n    - {kind: qualisys_tsv, path: rec.tsv, session: 2}\n")
+    ha, hb, hc = (load_config(p).section_sha256("ingest") for p in (a, b, c))
+    assert ha == hb
+    assert ha != hc

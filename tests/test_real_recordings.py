@@ -1,0 +1,110 @@
+"""The real files in ../shared/data ingest with the right counts, checked against independent parses."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from graspflow.hand.joints import ICUB9, OPENPOSE21
+from graspflow.io.artifacts import read_table
+from graspflow.io.contactpose import (
+    find_annotation_files,
+    read_contactpose_annotation,
+    read_contactpose_index,
+)
+from graspflow.io.icub import find_icub_files, read_icub_grasp
+from graspflow.io.qualisys import read_qualisys_tsv
+from stages.main import app
+
+pytestmark = pytest.mark.shared
+
+
+def test_qualisys_recording_counts_and_gaps(shared_data):
+    path = shared_data / "dfki_qualisys" / "recording.tsv"
+    rec = read_qualisys_tsv(path)
+    assert rec.positions_m.shape == (6000, 21, 3)
+    assert rec.rate_hz == 100.0
+    assert rec.labels[:4] == ("hand_top", "hand_left", "hand_right", "thumb_tip")
+    # Independent parse with the csv module: values in mm, 'nan' where a marker was not seen.
+    with open(path, newline="") as stream:
+        rows = list(csv.reader(stream, delimiter="\t"))[12:]
+    raw = np.array([[float(v) for v in row[2:]] for row in rows]).reshape(6000, 21, 3)
+    np.testing.assert_allclose(rec.positions_m, raw / 1000.0, rtol=0, atol=1e-12, equal_nan=True)
+    thumb_gaps = np.isnan(rec.positions_m[:, rec.labels.index("thumb_tip")]).any(axis=1)
+    assert thumb_gaps.sum() == np.isnan(raw[:, 3]).any(axis=1).sum() == 493  # about 8 % of frames
+    assert 0.07 < thumb_gaps.mean() < 0.09
+    np.testing.assert_allclose(rec.time_s, np.arange(6000) / 100.0, atol=1e-9)
+
+
+def test_contactpose_grasps_and_valid_hands(shared_data):
+    folder = shared_data / "contactpose"
+    grasps = {}
+    for path in find_annotation_files(folder):
+        g = read_contactpose_annotation(path)
+        grasps.setdefault((g.participant, g.object, g.intent), []).append(g)
+    assert sorted(grasps) == [(1, "camera", "use"), (28, "light_bulb", "use"), (39, "ps_controller", "use")]
+    valid = {key: {h.side for h in versions[0].hands} for key, versions in grasps.items()}
+    assert valid == {
+        (1, "camera", "use"): {"left", "right"},
+        (28, "light_bulb", "use"): {"right"},
+        (39, "ps_controller", "use"): {"left", "right"},
+    }
+    raw = json.loads((folder / "full28_use_light_bulb.json").read_text())
+    right = read_contactpose_annotation(folder / "full28_use_light_bulb.json").hands[0]
+    np.testing.assert_array_equal(right.joints_m, np.array(raw["hands"][1]["joints"]))
+    index = read_contactpose_index(folder / "datapoints.json")
+    assert len(index) == 2306
+    assert (index["intent"] == "use").sum() == 1229 and (index["intent"] == "handoff").sum() == 1077
+
+
+def test_every_icub_file_has_nine_joints_per_slice(shared_data):
+    files = find_icub_files(shared_data / "icub_grasp" / "iCubGraspDataset")
+    assert len(files) == 230
+    for path in files:
+        grasp = read_icub_grasp(path)
+        lines = [line for line in path.read_text().splitlines() if line.strip()]
+        n_slices = (len(lines) - 1) // 7
+        assert grasp.encoders_deg.shape == (n_slices, len(ICUB9))
+        np.testing.assert_array_equal(grasp.encoders_deg[-1], np.array(lines[1 + 7 * (n_slices - 1)].split(), float))
+        assert grasp.taxels.shape == (n_slices, 5, 12)
+
+
+def test_ingest_stage_on_all_real_recordings(shared_data, tmp_path, runner):
+    config = tmp_path / "real.yaml"
+    config.write_text(f"""
+run_dir: {tmp_path / "run"}
+ingest:
+  sources:
+    - {{kind: qualisys_tsv, path: {shared_data}/dfki_qualisys/recording.tsv, subject: dfki, object: pillow}}
+    - {{kind: contactpose, path: {shared_data}/contactpose, index: {shared_data}/contactpose/datapoints.json}}
+    - {{kind: icub_grasp, path: {shared_data}/icub_grasp/iCubGraspDataset}}
+""")
+    result = runner.invoke(app, ["run", str(config), "--quiet"])
+    assert result.exit_code == 0, result.output
+    out = tmp_path / "run" / "ingest"
+    markers = read_table(out / "markers.parquet")
+    assert len(markers) == 6000 and sum(c.endswith("_x") for c in markers.columns) == 21
+    assert markers["thumb_tip_x"].isna().sum() == 493
+    assert markers["hand_top_x"].dtype == np.float32
+    keypoints = read_table(out / "keypoints.parquet")
+    assert len(keypoints) == 5
+    assert all(f"{k}_{a}" in keypoints.columns for k in OPENPOSE21 for a in "xyz")
+    angles = read_table(out / "joint_angles.parquet")
+    assert list(angles.columns[5:]) == list(ICUB9)
+    assert np.nanmax(np.abs(angles[list(ICUB9)].to_numpy())) < np.pi  # degrees became radians
+    trials = read_table(out / "trials.parquet")
+    assert (trials["kind"] == "icub_grasp").sum() == 230
+    assert (trials["kind"] == "contactpose").sum() == 3
+    assert trials.groupby(["subject", "session", "trial"]).ngroups == len(trials)
+
+
+def test_mm_declared_as_m_on_the_real_recording(shared_data):
+    from graspflow.errors import InputError
+    from graspflow.io.markers import check_markers
+
+    rec = read_qualisys_tsv(shared_data / "dfki_qualisys" / "recording.tsv", units="m")
+    with pytest.raises(InputError, match=r"implausible hand size.*millimetres declared as metres"):
+        check_markers(rec, "m")
