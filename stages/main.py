@@ -12,6 +12,7 @@ from rich.table import Table as RichTable
 from graspflow.errors import GraspflowError
 from graspflow.io.artifacts import describe
 from stages.common import console, execute, load, user_errors
+from stages.lab import ensure_lab_before_loading, run_lab
 from stages.registry import BUILT, ORDER
 
 app = typer.Typer(
@@ -45,12 +46,17 @@ def run(
     _check_stage_name(until, "--until")
     if only and until:
         raise GraspflowError("--only and --until exclude each other")
+    lab = ensure_lab_before_loading(config, force=False, quiet=quiet)
+    if lab is not None:
+        console.print(f"lab: generated ({lab[1]})" if lab[0] else "lab: up to date")
     cfg = load(config)
     selected = [s for s in ORDER if s in BUILT and getattr(cfg, s, None) is not None]
     if only:
         selected = [s for s in selected if s == only]
     if until:
         selected = [s for s in selected if ORDER.index(s) <= ORDER.index(until)]
+    if not selected and lab is not None and not (only or until):
+        return
     if not selected:
         raise GraspflowError(f"{config}: no stage to run (no section for {only or until or 'any stage'})")
     ran_any = False
@@ -64,8 +70,20 @@ def run(
             raise
         ran_any |= ran
         console.print(f"{name}: ran ({reason})" if ran else f"{name}: up to date")
-    if not ran_any:
+    if not ran_any and not (lab and lab[0]):
         console.print("nothing to do: every stage is up to date")
+
+
+@app.command()
+@user_errors
+def lab(
+    config: Annotated[Path, typer.Argument(help="YAML config with a 'lab:' section.")],
+    force: Annotated[bool, typer.Option("--force", help="Regenerate even if the data matches the config.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines.")] = False,
+) -> None:
+    """Generate the virtual lab's recordings (C3D, ContactPose JSON, iCub text, ...) with ground truth."""
+    ran, reason = run_lab(load(config), force=force, quiet=quiet)
+    console.print(f"lab: generated ({reason})" if ran else "lab: up to date")
 
 
 @app.command()

@@ -13,6 +13,7 @@ from graspflow.config.types import ResolvedPath, StrictModel
 from graspflow.errors import ConfigError
 from graspflow.ingest.config import SEGMENTATION_KINDS, SOURCE_KINDS, IngestConfig
 from graspflow.io.hashing import sha256_value
+from graspflow.lab.config import LabConfig
 
 _UNION_TAGS = frozenset(SOURCE_KINDS) | frozenset(SEGMENTATION_KINDS)
 
@@ -22,6 +23,7 @@ class GraspflowConfig(StrictModel):
 
     run_dir: ResolvedPath | None = Field(None, description="default: runs/<config file stem>")
     seed: int = Field(0, ge=0, description="seed of every random generator in the run")
+    lab: LabConfig | None = Field(None, description="the virtual lab that generates the default data")
     ingest: IngestConfig | None = None
 
     # Set by load_config, not by the YAML file.
@@ -38,8 +40,12 @@ class GraspflowConfig(StrictModel):
         return self.run_dir / stage
 
 
-def load_config(path: str | Path, *, cwd: Path | None = None) -> GraspflowConfig:
-    """Read and validate a config file; any problem raises :class:`ConfigError` with one line."""
+def load_config(path: str | Path, *, cwd: Path | None = None, only: tuple[str, ...] | None = None) -> GraspflowConfig:
+    """Read and validate a config file; any problem raises :class:`ConfigError` with one line.
+
+    ``only`` validates just those top-level keys (the others are ignored), e.g. ``("seed", "lab")``
+    to generate the lab data before the sources that point into it exist.
+    """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: config file not found")
@@ -56,6 +62,8 @@ def load_config(path: str | Path, *, cwd: Path | None = None) -> GraspflowConfig
         raw = {}
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: the top level must be a mapping of sections, got {type(raw).__name__}")
+    if only is not None:
+        raw = {key: value for key, value in raw.items() if key in only}
     if "source_file" in raw:
         raise ConfigError(f"{path}: source_file: unknown key 'source_file'")
     try:

@@ -99,15 +99,25 @@ def _to_arrow(frame: pd.DataFrame) -> pa.Table:
     return pa.Table.from_pandas(frame, preserve_index=False)
 
 
+def _float_leaf(field: pa.Field) -> str | None:
+    """Parquet path of a float column, or of the values of a list-of-float column (flattened images)."""
+    if pa.types.is_floating(field.type):
+        return field.name
+    if pa.types.is_list(field.type) or pa.types.is_large_list(field.type) or pa.types.is_fixed_size_list(field.type):
+        if pa.types.is_floating(field.type.value_type):
+            return f"{field.name}.list.element"
+    return None
+
+
 def _write_parquet(table: pa.Table, path: Path) -> None:
-    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
-    others = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
+    floats = [leaf for f in table.schema if (leaf := _float_leaf(f))]
+    # Byte-stream-split and dictionary encoding exclude each other: floats get the first.
+    dictionary = [f.name for f in table.schema if _float_leaf(f) is None and not pa.types.is_nested(f.type)]
     pq.write_table(
         table,
         path,
         compression="zstd",
-        # Byte-stream-split and dictionary encoding exclude each other: floats get the first.
-        use_dictionary=others or False,
+        use_dictionary=dictionary or False,
         use_byte_stream_split=floats or False,
         write_statistics=True,
     )

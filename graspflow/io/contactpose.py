@@ -127,3 +127,38 @@ def read_contactpose_index(path: str | Path) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["participant", "object", "intent"]).sort_values(
         ["participant", "object", "intent"], ignore_index=True
     )
+
+
+def write_contactpose_annotation(
+    path: str | Path, *, participant: int, obj: str, intent: str, hands: list[dict], with_moving: bool
+) -> None:
+    """Write one grasp in the ContactPose ``annotations.json`` schema (newer with ``moving`` or older).
+
+    ``hands`` holds two entries, left then right: ``{"valid": bool, "joints": (21, 3) metres,
+    "moving": bool}``; invalid hands are written as zeros, as ContactPose does.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    out_hands = []
+    for hand in hands:
+        joints = np.asarray(hand["joints"], dtype=np.float64) if hand["valid"] else np.zeros((N_KEYPOINTS, 3))
+        entry = {
+            "valid": bool(hand["valid"]),
+            "joints": joints.round(7).tolist(),
+            "avg_reprojection_errors": [0.0] * N_KEYPOINTS,
+        }
+        if with_moving:
+            entry["moving"] = bool(hand.get("moving", False))
+        out_hands.append(entry)
+    document = {"hands": out_hands}
+    if not with_moving:
+        document.update({"participant": participant, "object": obj, "instruction": intent, "frames": []})
+    path.write_text(json.dumps(document))
+
+
+def write_contactpose_index(path: str | Path, grasps: list[tuple[int, str, str]]) -> None:
+    """Write a ``datapoints.json`` index ({intent: {object: [participants]}}) for ``grasps``."""
+    index: dict[str, dict[str, list[int]]] = {}
+    for participant, obj, intent in sorted(grasps):
+        index.setdefault(intent, {}).setdefault(obj, []).append(int(participant))
+    Path(path).write_text(json.dumps(index))

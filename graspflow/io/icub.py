@@ -78,3 +78,17 @@ def find_icub_files(path: str | Path) -> list[Path]:
         return (m["object"], int(m["repetition"]))
 
     return sorted(files, key=key)
+
+
+def write_icub_grasp(path: str | Path, encoders_deg: np.ndarray, taxels: np.ndarray) -> None:
+    """Write one grasp in the iCub Grasp Dataset format (CRLF line ends, as the original files).
+
+    ``encoders_deg`` (n, 9) in ICUB9 order; ``taxels`` (n, 5, 12) raw readings (255 = no pressure).
+    The fingertip line is derived as the dataset defines it: max(255 - reading) per fingertip.
+    """
+    lines = [FIRST_LINE]
+    for k in range(encoders_deg.shape[0]):
+        lines.append(" ".join(f"{v:.6g}" for v in encoders_deg[k]) + " ")
+        lines.append(" ".join(f"{v:.1f}" for v in (255.0 - taxels[k]).max(axis=1)))
+        lines += [" ".join(f"{v:.1f}" for v in taxels[k, f]) for f in range(len(ICUB_FINGERS))]
+    Path(path).write_bytes(("\r\n".join(lines) + "\r\n").encode())

@@ -1,0 +1,22 @@
+# The default experiment: the virtual lab's data (generated on first run into data/lab) through the
+# pipeline. `make reproduce-paper` runs this config.
+seed: 0
+lab:
+  out_dir: ../data/lab
+  mocap: {subjects: 2, sessions: 2, objects: 57, rate_hz: 480}
+  contactpose: {participants: 50, objects: 25}
+  icub: {demonstrations: 8}
+  cups: {objects: 16, samples: 413}
+ingest:
+  sources:
+    - {kind: c3d, name: S1_session1, path: ../data/lab/mocap/S1_session1.c3d, subject: S1, session: 1,
+       segmentation: {kind: table, path: ../data/lab/mocap/S1_session1_trials.csv}}
+    - {kind: c3d, name: S1_session2, path: ../data/lab/mocap/S1_session2.c3d, subject: S1, session: 2,
+       segmentation: {kind: table, path: ../data/lab/mocap/S1_session2_trials.csv}}
+    - {kind: c3d, name: S2_session1, path: ../data/lab/mocap/S2_session1.c3d, subject: S2, session: 1,
+       segmentation: {kind: table, path: ../data/lab/mocap/S2_session1_trials.csv}}
+    - {kind: c3d, name: S2_session2, path: ../data/lab/mocap/S2_session2.c3d, subject: S2, session: 2,
+       segmentation: {kind: table, path: ../data/lab/mocap/S2_session2_trials.csv}}
+    - {kind: contactpose, name: contactpose, path: ../data/lab/contactpose,
+       index: ../data/lab/contactpose/datapoints.json}
+    - {kind: icub_grasp, name: icub_demonstrations, path: ../data/lab/icub, subject: icub, rate_hz: 10}

@@ -1,0 +1,70 @@
+"""The ``lab:`` config section. Defaults are the sizes of the papers' own data sets."""
+
+from __future__ import annotations
+
+from pydantic import Field, PositiveFloat, PositiveInt, model_validator
+
+from graspflow.config.types import ResolvedPath, StrictModel
+
+
+class MocapLab(StrictModel):
+    """Imagined-grasp marker mocap (seed 000, after Santello et al. 1998)."""
+
+    subjects: PositiveInt = 2
+    sessions: PositiveInt = 2
+    objects: int = Field(57, ge=1, le=57, description="objects per session, spread over the grasp types")
+    rate_hz: PositiveFloat = 480.0
+    interval_s: PositiveFloat = 12.0
+    picture_s: PositiveFloat = 3.0
+    noise_mm: float = Field(0.5, ge=0.0)
+    occlusion_fraction: float = Field(0.03, ge=0.0, lt=0.5)
+    mean_gap_s: PositiveFloat = 0.03
+    soft_tissue_mm: float = Field(4.0, ge=0.0, description="skin sliding at full flexion")
+    hand_length_m: tuple[PositiveFloat, PositiveFloat] = (0.17, 0.20)
+    axis_tilt_deg: float = Field(3.0, ge=0.0)
+    subject_offset_deg: float = Field(3.0, ge=0.0, description="per-subject posture offset, sd per joint")
+    trial_noise_deg: float = Field(2.0, ge=0.0, description="per-grasp posture noise, sd per joint")
+
+
+class ContactPoseLab(StrictModel):
+    """ContactPose-like static grasps (seed 001)."""
+
+    participants: PositiveInt = 50
+    objects: int = Field(25, ge=1, le=25)
+    missing_fraction: float = Field(0.2, ge=0.0, lt=1.0)
+    keypoint_noise_mm: float = Field(2.0, ge=0.0)
+    old_schema_fraction: float = Field(0.25, ge=0.0, le=1.0, description="files without 'moving' flags")
+
+
+class ICubLab(StrictModel):
+    """Kinaesthetic iCub demonstrations of picking a cuboid (seed 002)."""
+
+    demonstrations: PositiveInt = 8
+    min_samples: int = Field(96, ge=40)
+    max_samples: int = Field(156, ge=40)
+    primitives: int = Field(3, ge=1, le=9)
+    encoder_noise_deg: float = Field(0.3, ge=0.0)
+
+    @model_validator(mode="after")
+    def _range(self) -> ICubLab:
+        if self.max_samples < self.min_samples:
+            raise ValueError(f"max_samples {self.max_samples} is below min_samples {self.min_samples}")
+        return self
+
+
+class CupsLab(StrictModel):
+    """Multimodal cups (seed 003): depth, silhouette, contacts, 27 x 3 markers, grasp type."""
+
+    objects: int = Field(16, ge=4)
+    samples: int = Field(413, ge=12, description="total grasps, 8-9 per object and grasp type by default")
+    test_objects: int = Field(3, ge=1)
+    depth_shape: tuple[PositiveInt, PositiveInt] = (61, 46)
+    silhouette_shape: tuple[PositiveInt, PositiveInt] = (144, 100)
+
+
+class LabConfig(StrictModel):
+    out_dir: ResolvedPath = Field(description="folder for the generated recordings")
+    mocap: MocapLab | None = MocapLab()
+    contactpose: ContactPoseLab | None = ContactPoseLab()
+    icub: ICubLab | None = ICubLab()
+    cups: CupsLab | None = CupsLab()
