@@ -20,3 +20,8 @@ ingest:
     - {kind: contactpose, name: contactpose, path: ../data/lab/contactpose,
        index: ../data/lab/contactpose/datapoints.json}
     - {kind: icub_grasp, name: icub_demonstrations, path: ../data/lab/icub, subject: icub, rate_hz: 10}
+fit:
+  layout: lab27
+  reference_label: reference_flat
+  calibration: {frames: 40}
+  executor: {kind: joblib, workers: 2}

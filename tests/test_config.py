@@ -23,7 +23,7 @@ BAD_CONFIGS = [
         r"ingest\.sources\[0\]\.pth: unknown key 'pth' \(hint: did you mean 'path'\?\)",
     ),
     ("ingest:\n  sorces: []\n", r"ingest\.sorces: unknown key 'sorces' \(hint: did you mean 'sources'\?\)"),
-    ("fit: {}\n", r"fit: unknown key 'fit'"),
+    ("decompose: {}\n", r"decompose: unknown key 'decompose'"),
     ("ingest:\n  sources:\n    - kind: c4d\n      path: rec.tsv\n", r"ingest\.sources\[0\]: .*'c4d'.*'c3d'"),
     (
         "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: nothere.tsv\n",

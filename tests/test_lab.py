@@ -41,13 +41,16 @@ def lab(tmp_path_factory):
 def test_mocap_reads_back_through_ezc3d(lab):
     cfg, _ = lab
     rec = read_c3d(cfg.out_dir / "mocap" / "S1_session1.c3d")
-    assert rec.positions_m.shape == (N_OBJECTS * 12 * 480, 27, 3)
+    assert rec.positions_m.shape == ((N_OBJECTS * 12 + 2) * 480, 27, 3)  # + the 2 s flat-hand reference
     assert rec.rate_hz == 480.0
     trials = pd.read_csv(cfg.out_dir / "mocap" / "S1_session1_trials.csv")
-    assert len(trials) == N_OBJECTS and trials["end_s"].iloc[-1] == N_OBJECTS * 12.0
+    assert len(trials) == N_OBJECTS + 1 and trials["end_s"].iloc[-1] == N_OBJECTS * 12.0 + 2.0
+    assert trials["label"].iloc[0] == "reference_flat"
     truth = read_table(cfg.out_dir / "mocap" / "truth_angles.parquet")
     assert len(truth) == rec.n_frames and set(GABICCINI26) <= set(truth.columns)
-    assert truth["grasp_type"].nunique() == N_OBJECTS  # 10 objects spread over the 10 grasp types
+    assert truth["grasp_type"].nunique() == N_OBJECTS + 1  # 10 grasp types and the reference
+    # The truth's trial numbers are the ones ingest gives the rows of the trials table.
+    assert truth.groupby("trial")["time_s"].min().round(6).tolist() == trials["start_s"].round(6).tolist()
 
 
 def test_markers_on_one_rigid_segment_keep_their_distance(lab):
@@ -230,7 +233,7 @@ ingest:
     assert "lab: generated (no lab data yet)" in result.stderr and "ingest: ran" in result.stderr
     trials = read_table(tmp_path / "run" / "ingest" / "trials.parquet")
     c3d = trials[trials["kind"] == "c3d"]
-    assert len(c3d) == 3 and (c3d["n_frames"] == 5760).all() and c3d["label"].notna().all()
+    assert len(c3d) == 4 and (c3d["n_frames"].iloc[1:] == 5760).all() and c3d["label"].notna().all()
     assert (trials["kind"] == "icub_grasp").sum() == 2
     again = runner.invoke(app, ["run", str(config), "-q"])
     assert "lab: up to date" in again.stderr and "ingest: up to date" in again.stderr

@@ -11,11 +11,12 @@ from pydantic import Field, ValidationError
 
 from graspflow.config.types import ResolvedPath, StrictModel
 from graspflow.errors import ConfigError
+from graspflow.fit.config import FitConfig
 from graspflow.ingest.config import SEGMENTATION_KINDS, SOURCE_KINDS, IngestConfig
 from graspflow.io.hashing import sha256_value
 from graspflow.lab.config import LabConfig
 
-_UNION_TAGS = frozenset(SOURCE_KINDS) | frozenset(SEGMENTATION_KINDS)
+_UNION_TAGS = frozenset(SOURCE_KINDS) | frozenset(SEGMENTATION_KINDS) | {"joblib", "dask"}
 
 
 class GraspflowConfig(StrictModel):
@@ -25,6 +26,7 @@ class GraspflowConfig(StrictModel):
     seed: int = Field(0, ge=0, description="seed of every random generator in the run")
     lab: LabConfig | None = Field(None, description="the virtual lab that generates the default data")
     ingest: IngestConfig | None = None
+    fit: FitConfig | None = None
 
     # Set by load_config, not by the YAML file.
     source_file: Path | None = Field(None, exclude=True)

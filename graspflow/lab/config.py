@@ -15,6 +15,7 @@ class MocapLab(StrictModel):
     objects: int = Field(57, ge=1, le=57, description="objects per session, spread over the grasp types")
     rate_hz: PositiveFloat = 480.0
     interval_s: PositiveFloat = 12.0
+    reference_s: float = Field(2.0, ge=0.0, description="flat-hand reference posture at the start of a session")
     picture_s: PositiveFloat = 3.0
     noise_mm: float = Field(0.5, ge=0.0)
     occlusion_fraction: float = Field(0.03, ge=0.0, lt=0.5)

@@ -15,6 +15,7 @@ from graspflow.lab.grasp_types import OBJECTS, REST, LabObject, family_coordinat
 from graspflow.lab.movement import PHASE_NAMES, GraspTimeline, blend
 from graspflow.lab.skin import SkinParameters, lab_marker_layout, marker_positions, occlusion_mask, sample_skin
 
+REFERENCE_LABEL = "reference_flat"  # trials-table label of the flat-hand reference posture
 _FLEXION = [k for k, j in enumerate(GABICCINI26) if j.endswith(("mcp_flex", "pip_flex")) and not j.startswith("thumb")]
 # How far the preshape opens the hand beyond the final posture, in family units (size direction).
 _PRESHAPE_OPENING = 1.5  # 4.5 cm wider than the object
@@ -93,6 +94,38 @@ def simulate_session(
     t_local = np.arange(n_per) / cfg.rate_hz
     order = rng.permutation(len(objects))  # a random order of pictures, as in the protocol
     positions, truths, trials = [], [], []
+    # A reference posture first: the hand flat on the table, fingers together, thumb alongside in the
+    # palm plane (the model's zero posture, docs/hand_conventions.md), held with about 1 deg per joint.
+    n_ref = round(cfg.reference_s * cfg.rate_hz)
+    if n_ref:
+        t_ref = np.arange(n_ref) / cfg.rate_hz
+        flat = np.clip(np.deg2rad(rng.normal(0.0, 1.0, len(GABICCINI26))), lower, upper)
+        angles = np.clip(flat + np.deg2rad(0.1) * np.sin(2 * np.pi * 9.0 * t_ref[:, None]), lower, upper)
+        forearm = np.broadcast_to(np.eye(4), (n_ref, 4, 4)).copy()
+        forearm[:, 2, 3] = 0.10
+        world = forward_kinematics(subject.hand, angles, forearm)
+        positions.append(marker_positions(subject.hand, markers, subject.skin, world, angles))
+        truth = {
+            "trial": np.ones(n_ref, dtype=np.int64),
+            "frame": np.arange(n_ref, dtype=np.int64),
+            "time_s": t_ref,
+            "phase": np.full(n_ref, "reference", dtype=object),
+            "grasp_type": np.full(n_ref, "none", dtype=object),
+            "c1": np.full(n_ref, np.nan),
+            "c2": np.full(n_ref, np.nan),
+        }
+        truth.update({joint: angles[:, j] for j, joint in enumerate(GABICCINI26)})
+        truth.update(
+            {
+                "forearm_x": forearm[:, 0, 3],
+                "forearm_y": forearm[:, 1, 3],
+                "forearm_z": forearm[:, 2, 3],
+                "forearm_pronation": np.zeros(n_ref),
+            }
+        )
+        truths.append(pd.DataFrame(truth))
+        trials.append({"start_s": 0.0, "end_s": cfg.reference_s, "object": "none", "label": REFERENCE_LABEL})
+    first_trial = 2 if n_ref else 1
     for k, obj_index in enumerate(order):
         obj = objects[obj_index]
         kind = grasp_type(obj.grasp_type)
@@ -121,9 +154,9 @@ def simulate_session(
         c1 = np.where(phase >= 2, coords[0], np.nan)
         c1 = np.where(phase == 2, coords[0] + _PRESHAPE_OPENING * (1 - b[:, 0]), c1)
         truth = {
-            "trial": np.full(n_per, k + 1, dtype=np.int64),
+            "trial": np.full(n_per, k + first_trial, dtype=np.int64),
             "frame": np.arange(n_per, dtype=np.int64),
-            "time_s": k * cfg.interval_s + t_local,
+            "time_s": cfg.reference_s + k * cfg.interval_s + t_local,
             "phase": np.array(PHASE_NAMES, dtype=object)[phase],
             "grasp_type": np.full(n_per, obj.grasp_type, dtype=object),
             "c1": c1,
@@ -136,8 +169,8 @@ def simulate_session(
         truths.append(pd.DataFrame(truth))
         trials.append(
             {
-                "start_s": k * cfg.interval_s,
-                "end_s": (k + 1) * cfg.interval_s,
+                "start_s": cfg.reference_s + k * cfg.interval_s,
+                "end_s": cfg.reference_s + (k + 1) * cfg.interval_s,
                 "object": obj.name,
                 "label": obj.grasp_type,
             }

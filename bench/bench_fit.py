@@ -1,0 +1,83 @@
+"""Fit figures: EKF throughput against filterpy's ExtendedKalmanFilter on the same model."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from bench.harness import Figure, benchmark, figure
+from graspflow.fit.tracking import FilterSettings, fit_trial
+from graspflow.hand.model import HandModel, limits_tree
+from graspflow.io.layouts import load_layout
+
+
+def _recording(model: HandModel, n_frames: int, rate_hz: float, seed: int = 0) -> np.ndarray:
+    """Markers of a smooth random movement of the model itself, 0.5 mm noise, 3 % of samples missing."""
+    rng = np.random.default_rng(seed)
+    lower, upper = limits_tree()
+    t = np.arange(n_frames)[:, None] / rate_hz
+    bounded = np.isfinite(lower) & np.isfinite(upper)
+    mid = np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)
+    span = np.where(bounded, (np.where(bounded, upper, 0) - np.where(bounded, lower, 0)) / 3, 0.05)
+    q = mid + span * np.sin(2 * np.pi * rng.uniform(0.2, 0.8, 32) * t + rng.uniform(0, 6, 32))
+    q[:, :3] = 0.02 * np.sin(t)
+    points = model.points(q) + rng.normal(0, 0.0005, (n_frames, len(model.layout.points), 3))
+    points[rng.random(points.shape[:2]) < 0.03] = np.nan
+    return points
+
+
+@benchmark
+def fit_ekf_throughput() -> list[Figure]:
+    layout, _ = load_layout("lab27")
+    layout = layout.select(list(layout.points)[:25])  # 25 markers, as the issue specifies
+    model = HandModel.create(layout)
+    rate = 480.0
+    positions = _recording(model, 20_000, rate)
+    settings = FilterSettings(smoother=False)
+    free, locked = np.arange(32), np.zeros(32)
+    fit_trial(model, positions[:500], rate, free, locked, settings)  # compile / warm the caches
+    start = time.perf_counter()
+    fit_trial(model, positions, rate, free, locked, settings)
+    ours = len(positions) / (time.perf_counter() - start)
+
+    # filterpy driven frame by frame with the same model, noise and analytic Jacobian.
+    arrays = model.arrays()
+    n, dt, frames = 32, 1 / rate, 1000
+    ekf = ExtendedKalmanFilter(dim_x=2 * n, dim_z=3 * len(layout.points))
+    ekf.x = np.zeros(2 * n)
+    ekf.P = np.eye(2 * n) * 0.01
+    ekf.F = np.block([[np.eye(n), dt * np.eye(n)], [np.zeros((n, n)), np.eye(n)]])
+    q = np.diag(
+        np.r_[
+            np.full(3, settings.accel_sd_position),
+            np.full(3, settings.accel_sd_orientation),
+            np.full(26, settings.accel_sd_joint),
+        ]
+        ** 2
+    )
+    ekf.Q = np.block([[q * dt**4 / 4, q * dt**3 / 2], [q * dt**3 / 2, q * dt**2]])
+    start = time.perf_counter()
+    for k in range(frames):
+        seen = np.isfinite(positions[k]).all(axis=1)
+        rows = np.repeat(seen, 3)
+        ekf.predict()
+        ekf.update(
+            positions[k][seen].ravel(),
+            lambda s, rows=rows: np.c_[model.points_and_jacobian(s[:n], arrays)[1][rows], np.zeros((rows.sum(), n))],
+            lambda s, seen=seen: model.points_and_jacobian(s[:n], arrays)[0][seen].ravel(),
+            R=np.eye(int(rows.sum())) * settings.marker_sd_m**2,
+        )
+    baseline = frames / (time.perf_counter() - start)
+    return [
+        figure(
+            "fit_ekf_frames_per_s",
+            ours,
+            "frames/s",
+            higher_is_better=True,
+            baseline="filterpy 2.0.0 ExtendedKalmanFilter, same model and analytic Jacobian, frame by frame",
+            baseline_value=baseline,
+            notes="gabiccini26 + 6 pose DoF, 25 markers, 480 Hz, one core, no smoother",
+        )
+    ]

@@ -1,0 +1,187 @@
+"""Subject calibration (seed 000, section 2: "a calibration phase estimates the geometric parameters
+of the specific subject hand ... mainly bone lengths and position of the markers with respect to
+bones"), plus the soft-tissue coefficients of the markers near joints.
+
+One robust nonlinear least-squares problem over a set of frames spread over the range of motion:
+unknowns are the subject's geometry, every marker's offset, the soft-tissue coefficients and each
+calibration frame's posture; residuals are marker misfits in units of the marker noise (soft-L1 loss,
+so occasional outliers do not bend the hand) plus weak priors that fix the gauge freedoms (a palm
+marker's offset trades against the palm pose) and keep unobservable parameters at their nominal values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.sparse import lil_matrix
+
+from graspflow.fit.ik import initial_posture, kabsch
+from graspflow.hand import kinematics as kin
+from graspflow.hand.model import LENGTH_SEGMENTS, HandGeometry, HandModel, limits_tree
+
+
+@dataclass
+class Calibration:
+    """What calibration found for one subject, and how well it explains its frames."""
+
+    subject: str
+    geometry: HandGeometry
+    offsets: np.ndarray  # (n_points, 3) metres
+    sta: np.ndarray  # (n_points, 4) soft-tissue coefficients
+    frames: np.ndarray  # indices of the calibration frames
+    residual_rms_m: float
+    per_marker_rms_m: np.ndarray  # (n_points,)
+
+    def apply(self, model: HandModel) -> HandModel:
+        return HandModel(self.geometry, model.layout, self.offsets.copy(), self.sta.copy())
+
+
+def select_calibration_frames(
+    model: HandModel, positions: np.ndarray, count: int, rng: np.random.Generator
+) -> np.ndarray:
+    """Frames with every marker seen, spread over the range of motion by farthest-point sampling of
+    the markers' positions in a palm-fixed frame (so that moving the whole arm does not count)."""
+    complete = np.flatnonzero(np.isfinite(positions).all(axis=(1, 2)))
+    if len(complete) < count:
+        raise ValueError(f"only {len(complete)} frames see every marker; calibration needs {count}")
+    candidates = complete[:: max(1, len(complete) // 20000)]
+    rigid = np.array(model.layout.rigid_root)
+    reference = positions[candidates[0], rigid]
+    local = np.empty((len(candidates), positions.shape[1] * 3))
+    for k, f in enumerate(candidates):
+        rotation, translation = kabsch(positions[f, rigid], reference)
+        local[k] = (positions[f] @ rotation.T + translation).ravel()
+    chosen = [int(rng.integers(len(candidates)))]
+    distance = np.linalg.norm(local - local[chosen[0]], axis=1)
+    for _ in range(count - 1):
+        chosen.append(int(np.argmax(distance)))
+        distance = np.minimum(distance, np.linalg.norm(local - local[chosen[-1]], axis=1))
+    return np.sort(candidates[chosen])
+
+
+def calibrate(
+    model: HandModel,
+    positions: np.ndarray,
+    frames: np.ndarray,
+    free: np.ndarray,
+    rest: np.ndarray,
+    *,
+    reference: np.ndarray | None = None,
+    reference_sd: float = np.deg2rad(1.5),
+    subject: str = "",
+    with_sta: bool = True,
+    marker_sd: float = 0.001,
+    offset_prior_m: tuple[float, float, float] = (0.005, 0.0015, 0.0015),
+    length_prior: float = 0.15,
+    sta_prior_m: float = 0.006,
+    max_nfev: int = 60,
+) -> Calibration:
+    """Calibrate ``model`` on ``positions[frames]`` (n_frames, n_points, 3); ``free`` joints per frame.
+
+    ``reference`` frames show the zero posture (the flat hand of the protocol): their joint angles are
+    held at zero within ``reference_sd``. They pin each joint's zero, which a single marker on a
+    segment cannot (its offset could rotate with a constant angle error).
+    """
+    reference = np.array([], dtype=int) if reference is None else np.asarray(reference)
+    frames = np.concatenate([frames, reference])
+    data = positions[frames]
+    n_frames, n_points, _ = data.shape
+    geometry0 = model.geometry.to_vector()
+    n_geo = len(geometry0)
+    sta_points = np.array([j is not None for j in model.layout.sta_joints]) if with_sta else np.zeros(n_points, bool)
+    n_sta = int(sta_points.sum()) * 4
+    n_free = len(free)
+    # Starting postures: static IK per frame with the nominal model.
+    start = np.array([initial_posture(model, data[k], free, rest)[0] for k in range(n_frames)])
+    is_reference = np.r_[np.zeros(n_frames - len(reference), bool), np.ones(len(reference), bool)]
+    held = np.array([i for i, j in enumerate(free) if j >= 6])  # positions in `free` of the hand's joints
+    start[np.ix_(is_reference, free[held])] = 0.0
+    x0 = np.concatenate([geometry0, model.offsets.ravel(), np.zeros(n_sta), start[:, free].ravel()])
+    seen = np.isfinite(data).all(axis=2)
+    observed = np.nan_to_num(data)
+    q_all = start.copy()
+    lower_q, upper_q = limits_tree()
+    length_scale = np.r_[
+        np.abs(geometry0[: len(LENGTH_SEGMENTS)]) * length_prior, np.full(n_geo - len(LENGTH_SEGMENTS), 0.006)
+    ]
+
+    def unpack(x):
+        geometry = HandGeometry.from_vector(x[:n_geo])
+        offsets = x[n_geo : n_geo + 3 * n_points].reshape(n_points, 3)
+        sta = np.zeros((n_points, 4))
+        sta[sta_points] = x[n_geo + 3 * n_points : n_geo + 3 * n_points + n_sta].reshape(-1, 4)
+        q = q_all.copy()
+        q[:, free] = x[n_geo + 3 * n_points + n_sta :].reshape(n_frames, n_free)
+        return geometry, offsets, sta, q
+
+    def residuals(x):
+        geometry, offsets, sta, q = unpack(x)
+        trial = HandModel(geometry, model.layout, offsets, sta)
+        parent, kind, axis, fixed, seg, _, sta_joint, _, _ = trial.arrays()
+        points = kin.points_batch(q, parent, kind, axis, fixed, seg, offsets, sta_joint, sta)
+        misfit = np.where(seen[..., None], points - observed, 0.0) / marker_sd
+        return np.concatenate(
+            [
+                misfit.ravel(),
+                (x[:n_geo] - geometry0) / length_scale,
+                (x[n_geo : n_geo + 3 * n_points] - model.offsets.ravel()) / offset_sd,
+                x[n_geo + 3 * n_points : n_geo + 3 * n_points + n_sta] / sta_prior_m,
+                (q[np.ix_(is_reference, free[held])] / reference_sd).ravel(),
+            ]
+        )
+
+    # Along the bone a marker's place is known to a few mm; its height above the bone (marker base
+    # plus skin) and its lateral place much better. Tight height priors also pin each joint's zero:
+    # a segment carrying one marker could otherwise trade a constant angle for a rotated offset.
+    offset_sd = np.tile(np.asarray(offset_prior_m, dtype=float), n_points)
+    sparsity = _sparsity(n_frames, n_points, n_geo, n_sta, sta_points, n_free, np.flatnonzero(is_reference), held)
+    lower = np.r_[np.full(n_geo + 3 * n_points + n_sta, -np.inf), np.tile(lower_q[free], n_frames)]
+    upper = np.r_[np.full(n_geo + 3 * n_points + n_sta, np.inf), np.tile(upper_q[free], n_frames)]
+    x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
+    result = least_squares(
+        residuals,
+        x0,
+        jac_sparsity=sparsity,
+        bounds=(lower, upper),
+        loss="soft_l1",
+        f_scale=3.0,
+        method="trf",
+        tr_solver="lsmr",
+        max_nfev=max_nfev,
+        x_scale="jac",
+    )
+    geometry, offsets, sta, q = unpack(result.x)
+    fitted = HandModel(geometry, model.layout, offsets, sta)
+    errors = np.linalg.norm(fitted.points(q) - data, axis=2)
+    per_marker = np.sqrt(np.nanmean(errors**2, axis=0))
+    return Calibration(subject, geometry, offsets, sta, frames, float(np.sqrt(np.nanmean(errors**2))), per_marker)
+
+
+def _sparsity(n_frames, n_points, n_geo, n_sta, sta_points, n_free, reference_frames, held):
+    """Which residual depends on which unknown (for finite differences with column grouping)."""
+    n_prior = n_geo + 3 * n_points + n_sta
+    n_rows = n_frames * n_points * 3 + n_prior + len(reference_frames) * len(held)
+    n_cols = n_geo + 3 * n_points + n_sta + n_frames * n_free
+    pattern = lil_matrix((n_rows, n_cols), dtype=np.int8)
+    marker_rows = n_frames * n_points * 3
+    pattern[:marker_rows, :n_geo] = 1
+    sta_index = np.cumsum(sta_points) - 1
+    for f in range(n_frames):
+        for p in range(n_points):
+            rows = slice((f * n_points + p) * 3, (f * n_points + p) * 3 + 3)
+            pattern[rows, n_geo + 3 * p : n_geo + 3 * p + 3] = 1
+            if sta_points[p]:
+                c = n_geo + 3 * n_points + 4 * sta_index[p]
+                pattern[rows, c : c + 4] = 1
+            c = n_geo + 3 * n_points + n_sta + f * n_free
+            pattern[rows, c : c + n_free] = 1
+    prior_rows = np.arange(marker_rows, marker_rows + n_prior)
+    pattern[prior_rows, np.arange(n_prior)] = 1
+    row = marker_rows + n_prior
+    for f in reference_frames:
+        for h in held:
+            pattern[row, n_prior + f * n_free + h] = 1
+            row += 1
+    return pattern.tocsr()

@@ -1,0 +1,46 @@
+"""The ``fit:`` config section."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, PositiveFloat, PositiveInt
+
+from graspflow.config.types import StrictModel
+
+
+class CalibrationSettings(StrictModel):
+    frames: int = Field(40, ge=5, description="calibration frames per subject, spread over the range of motion")
+    soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
+    max_nfev: PositiveInt = 60
+
+
+class FilterConfig(StrictModel):
+    marker_sd_mm: PositiveFloat = 1.5
+    accel_sd_joint: PositiveFloat = Field(400.0, description="rad/s^2")
+    accel_sd_position: PositiveFloat = Field(10.0, description="m/s^2")
+    accel_sd_orientation: PositiveFloat = Field(200.0, description="rad/s^2")
+    gate: PositiveFloat = Field(25.0, description="normalised innovation squared that counts as divergence")
+    min_root_markers: int = Field(3, ge=0, description="fewer rigid palm/forearm markers: frame flagged")
+    smoother: bool = Field(False, description="Rauch-Tung-Striebel smoother after the filter")
+
+
+class JoblibExecutor(StrictModel):
+    kind: Literal["joblib"] = "joblib"
+    workers: int = Field(2, ge=1)
+
+
+class DaskExecutor(StrictModel):
+    kind: Literal["dask"]
+    address: str = Field(description="scheduler address, e.g. tcp://10.0.0.5:8786")
+
+
+class FitConfig(StrictModel):
+    layout: str = Field("lab27", description="built-in marker layout name or path to a layout YAML")
+    reference_label: str | None = Field(
+        "reference_flat", description="trials with this label hold the zero posture; used by calibration"
+    )
+    max_trials: int | None = Field(None, ge=1, description="fit only the first N trials per subject (quick runs)")
+    calibration: CalibrationSettings = CalibrationSettings()
+    filter: FilterConfig = FilterConfig()
+    executor: Annotated[JoblibExecutor | DaskExecutor, Field(discriminator="kind")] = JoblibExecutor()

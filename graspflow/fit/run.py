@@ -1,0 +1,217 @@
+"""Fit marker recordings: calibrate each subject, then run the EKF over every trial, in parallel.
+
+Returns the tables of the fit stage (``joint_angles``, ``residuals``, ``calibration``); reading and
+writing them is the stage's business.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from graspflow.errors import ConfigError, InputError
+from graspflow.fit.calibration import Calibration, calibrate, select_calibration_frames
+from graspflow.fit.config import DaskExecutor, FitConfig
+from graspflow.fit.tracking import FilterSettings, TrialFit, fit_trial
+from graspflow.hand.joints import GABICCINI26
+from graspflow.hand.model import TREE, HandModel, PointLayout, tree_index
+from graspflow.io.artifacts import Column, Table
+from graspflow.io.layouts import load_layout
+
+IDENTITY = ["subject", "session", "trial"]
+
+
+@dataclass
+class FitResult:
+    tables: dict[str, Table]
+    summary: list[str]
+
+
+def _layout_for(config: FitConfig, marker_names: list[str]) -> tuple[PointLayout, str]:
+    layout, root = load_layout(config.layout)
+    missing = [m for m in layout.points if m not in marker_names]
+    used = [m for m in layout.points if m in marker_names]
+    if len(used) < 6:
+        raise ConfigError(
+            f"fit.layout {config.layout}: only {len(used)} of its markers are in the recording "
+            f"(missing {', '.join(missing[:5])})",
+            hint="choose the layout that matches the recording's markers",
+        )
+    return layout.select(used), root
+
+
+def _free_joints(root: str) -> tuple[np.ndarray, np.ndarray]:
+    """Free joints (tree indices) and the values of locked ones: without forearm markers, no wrist."""
+    locked = {"wrist_flex", "wrist_dev"} if root == "palm" else set()
+    free = np.array([k for k, name in enumerate(TREE) if name not in locked])
+    return free, np.zeros(len(TREE))
+
+
+def _settings(config: FitConfig) -> FilterSettings:
+    f = config.filter
+    return FilterSettings(
+        marker_sd_m=f.marker_sd_mm / 1000.0,
+        accel_sd_joint=f.accel_sd_joint,
+        accel_sd_position=f.accel_sd_position,
+        accel_sd_orientation=f.accel_sd_orientation,
+        gate=f.gate,
+        min_root_markers=f.min_root_markers,
+        smoother=f.smoother,
+    )
+
+
+def _positions(markers: pd.DataFrame, names: list[str]) -> np.ndarray:
+    columns = [f"{m}_{a}" for m in names for a in "xyz"]
+    return markers[columns].to_numpy(np.float64).reshape(len(markers), len(names), 3)
+
+
+def _fit_one(model: HandModel, positions: np.ndarray, rate: float, free, q_locked, settings) -> TrialFit:
+    return fit_trial(model, positions, rate, free, q_locked, settings)
+
+
+def _map(config: FitConfig, jobs: list[tuple], progress) -> list[TrialFit]:
+    if isinstance(config.executor, DaskExecutor):
+        from distributed import Client
+
+        with Client(config.executor.address, timeout="10s") as client:
+            futures = client.map(lambda job: _fit_one(*job), jobs, pure=False)
+            return [f.result() for f in progress(iter(futures))]
+    from joblib import Parallel, delayed
+
+    if config.executor.workers == 1:
+        return [_fit_one(*job) for job in progress(iter(jobs))]
+    runner = Parallel(n_jobs=config.executor.workers, return_as="generator", batch_size=1)
+    return list(progress(iter(runner(delayed(_fit_one)(*job) for job in jobs))))
+
+
+def fit_markers(
+    markers: pd.DataFrame,
+    trials: pd.DataFrame,
+    config: FitConfig,
+    seed: int,
+    progress: Callable[[Iterator], Iterator] = lambda items: items,
+) -> FitResult:
+    """Calibrate per subject and identify every trial's movement with the EKF."""
+    marker_names = [c[:-2] for c in markers.columns if c.endswith("_x")]
+    layout, root = _layout_for(config, marker_names)
+    free, q_locked = _free_joints(root)
+    rest = q_locked.copy()
+    settings = _settings(config)
+    trial_rows = trials.set_index(IDENTITY).sort_index()
+    rng = np.random.default_rng(seed)
+    calibrations: dict[str, Calibration] = {}
+    summary = []
+    jobs, keys = [], []
+    for subject, subject_markers in markers.groupby("subject", sort=False):
+        base = HandModel.create(layout)
+        positions = _positions(subject_markers, list(layout.points))
+        labels = trial_rows.loc[subject, "label"] if "label" in trial_rows else None
+        reference_trials = set()
+        if config.reference_label is not None and labels is not None:
+            reference_trials = {k for k, v in labels.items() if v == config.reference_label}
+        keyed = subject_markers[["session", "trial"]].apply(tuple, axis=1).to_numpy()
+        is_reference = np.array([k in reference_trials for k in keyed])
+        moving = np.flatnonzero(~is_reference)
+        try:
+            frames = moving[select_calibration_frames(base, positions[moving], config.calibration.frames, rng)]
+        except ValueError as exc:
+            raise InputError(f"subject {subject}: {exc}") from exc
+        reference = np.flatnonzero(is_reference)
+        reference = reference[np.isfinite(positions[reference]).all(axis=(1, 2))][:: max(1, len(reference) // 10)][:10]
+        calibration = calibrate(
+            base,
+            positions,
+            frames,
+            free,
+            rest,
+            reference=reference,
+            subject=str(subject),
+            with_sta=config.calibration.soft_tissue,
+            max_nfev=config.calibration.max_nfev,
+        )
+        calibrations[subject] = calibration
+        model = calibration.apply(base)
+        summary.append(
+            f"{subject}: calibrated on {len(frames)} frames + {len(reference)} reference frames, "
+            f"marker residual {calibration.residual_rms_m * 1000:.2f} mm RMS"
+        )
+        for (session, trial), rows in subject_markers.groupby(["session", "trial"], sort=False):
+            if (session, trial) in reference_trials:
+                continue
+            if config.max_trials is not None and sum(k[0] == subject for k in keys) >= config.max_trials:
+                break
+            rate = float(trial_rows.loc[(subject, session, trial), "rate_hz"])
+            index = np.flatnonzero(subject_markers.index.isin(rows.index))
+            jobs.append((model, positions[index], rate, free, q_locked, settings))
+            keys.append((subject, session, trial, rows))
+    if not jobs:
+        raise InputError("no trials to fit (all are reference trials?)")
+    fits = _map(config, jobs, progress)
+    return FitResult(_tables(layout, keys, fits, calibrations), summary + _fit_summary(fits))
+
+
+def _fit_summary(fits: list[TrialFit]) -> list[str]:
+    frames = sum(len(f.q) for f in fits)
+    flagged = sum(int(f.pose_unobserved.sum()) for f in fits)
+    restarts = sum(len(f.reinitialised_at) for f in fits)
+    residual = np.sqrt(np.nanmean(np.concatenate([f.residual_m.ravel() for f in fits]) ** 2))
+    return [
+        f"{len(fits)} trials, {frames} frames: marker residual {residual * 1000:.2f} mm RMS; "
+        f"{flagged} frames flagged (too few palm markers for the pose); {restarts} filter re-initialisations"
+    ]
+
+
+def _tables(layout, keys, fits, calibrations) -> dict[str, Table]:
+    joints = tree_index(GABICCINI26)
+    angle_parts, residual_parts = [], []
+    for (subject, session, trial, rows), fit in zip(keys, fits, strict=True):
+        ids = {
+            "subject": subject,
+            "session": np.int64(session),
+            "trial": np.int64(trial),
+            "frame": rows["frame"].to_numpy(),
+            "time_s": rows["time_s"].to_numpy(),
+        }
+        angles = pd.DataFrame(
+            {
+                **ids,
+                **{j: fit.q[:, k] for j, k in zip(GABICCINI26, joints, strict=True)},
+                **{f"{j}_sd": fit.q_sd[:, k] for j, k in zip(GABICCINI26, joints, strict=True)},
+                "pose_unobserved": fit.pose_unobserved,
+                "nis": fit.nis,
+            }
+        )
+        angle_parts.append(angles)
+        residual_parts.append(
+            pd.DataFrame({**ids, **{m: fit.residual_m[:, p].astype(np.float32) for p, m in enumerate(layout.points)}})
+        )
+    angles = pd.concat(angle_parts, ignore_index=True)
+    residuals = pd.concat(residual_parts, ignore_index=True)
+    calibration_rows = []
+    for subject, cal in calibrations.items():
+        for segment, length in cal.geometry.lengths.items():
+            calibration_rows.append((subject, f"length.{segment}", length, "m"))
+        for p, name in enumerate(layout.points):
+            for a, axis in enumerate("xyz"):
+                calibration_rows.append((subject, f"offset.{name}.{axis}", cal.offsets[p, a], "m"))
+            if layout.sta_joints[p]:
+                for c in range(4):
+                    calibration_rows.append((subject, f"soft_tissue.{name}.c{c}", cal.sta[p, c], "m/rad^k"))
+            calibration_rows.append((subject, f"residual_rms.{name}", cal.per_marker_rms_m[p], "m"))
+        calibration_rows.append((subject, "residual_rms", cal.residual_rms_m, "m"))
+    calibration = pd.DataFrame(calibration_rows, columns=["subject", "parameter", "value", "unit"])
+    angle_columns = {j: Column("rad", "fitted joint angle") for j in GABICCINI26}
+    angle_columns |= {f"{j}_sd": Column("rad", "posterior standard deviation") for j in GABICCINI26}
+    angle_columns |= {
+        "nis": Column("", "normalised innovation squared per coordinate (about 1 when consistent)"),
+        "pose_unobserved": Column("", "too few rigid palm markers: pose from the motion model only"),
+    }
+    residual_columns = {m: Column("m", "distance between measured and model marker") for m in layout.points}
+    return {
+        "joint_angles": Table(angles, angle_columns),
+        "residuals": Table(residuals, residual_columns),
+        "calibration": Table(calibration, {"value": Column("see unit", "calibrated parameter")}),
+    }

@@ -1,0 +1,152 @@
+"""Identification of one trial's movement with the EKF (seed 000: "keeping constant the calibration
+data, an identification with an Extended Kalman Filter is performed on the whole movement data"),
+with re-initialisation after a divergence and an optional Rauch-Tung-Striebel smoother."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from graspflow.fit import ekf
+from graspflow.fit.ik import initial_posture
+from graspflow.hand.model import HandModel, limits_tree
+
+
+@dataclass(frozen=True)
+class FilterSettings:
+    """Noise model of the filter (SI units: metres, radians, seconds)."""
+
+    marker_sd_m: float = 0.0015
+    accel_sd_joint: float = 400.0  # rad/s^2, white acceleration of the joint angles
+    accel_sd_position: float = 10.0  # m/s^2, of the palm position
+    accel_sd_orientation: float = 200.0  # rad/s^2, of the palm orientation
+    initial_angle_sd: float = 0.05
+    initial_velocity_sd: float = 1.0
+    gate: float = 25.0  # normalised innovation squared per coordinate that counts as divergence
+    min_root_markers: int = 3
+    smoother: bool = True
+
+
+@dataclass
+class TrialFit:
+    """Per-frame results of one trial, in tree order."""
+
+    q: np.ndarray  # (T, n_joints)
+    q_sd: np.ndarray  # (T, n_joints), zero for locked joints
+    residual_m: np.ndarray  # (T, n_points) distance marker - model, NaN where unseen
+    nis: np.ndarray  # (T,) normalised innovation squared
+    pose_unobserved: np.ndarray  # (T,) bool
+    reinitialised_at: list[int] = field(default_factory=list)
+
+
+def fit_trial(
+    model: HandModel,
+    positions: np.ndarray,
+    rate_hz: float,
+    free: np.ndarray,
+    q_locked: np.ndarray,
+    settings: FilterSettings,
+) -> TrialFit:
+    """Run the EKF (and smoother) over one trial of marker positions (T, n_points, 3)."""
+    arrays = model.arrays()
+    parent, kind, axis, fixed, seg, offset, sta_joint, sta, ancestors = arrays
+    T = positions.shape[0]
+    n = len(free)
+    dt = 1.0 / rate_hz
+    visible = np.isfinite(positions).all(axis=2)
+    Z = np.nan_to_num(positions)
+    lower, upper = limits_tree()
+    lower, upper = lower[free], upper[free]
+    accel = (
+        np.array(
+            [
+                settings.accel_sd_position
+                if j < 3
+                else settings.accel_sd_orientation
+                if j < 6
+                else settings.accel_sd_joint
+                for j in free
+            ]
+        )
+        ** 2
+    )
+    rigid = np.array(model.layout.rigid_root)
+    store = settings.smoother
+    x_filt = np.empty((T, 2 * n))
+    # Without the smoother only the angles' variances are kept (the diagonal of P's angle block).
+    P_filt = np.zeros((T, 2 * n, 2 * n)) if store else np.zeros((T, n, n))
+    x_pred = np.empty((T if store else 1, 2 * n))
+    P_pred = np.empty((T if store else 1, 2 * n, 2 * n))
+    nis = np.full(T, np.nan)
+    n_seen = np.zeros(T, dtype=np.int64)
+    flags = np.zeros(T, dtype=np.int64)
+    q_full = q_locked.astype(np.float64).copy()
+    reinit: list[int] = []
+    start = 0
+    while start < T:
+        x, P = _initial_state(model, positions, start, free, q_full, settings)
+        sub = slice(start, T)
+        failed = ekf.run_filter(
+            Z[sub],
+            visible[sub],
+            q_full,
+            free,
+            x,
+            P,
+            dt,
+            accel,
+            settings.marker_sd_m**2,
+            lower,
+            upper,
+            settings.gate,
+            settings.min_root_markers,
+            rigid,
+            parent,
+            kind,
+            axis,
+            fixed,
+            seg,
+            offset,
+            sta_joint,
+            sta,
+            ancestors,
+            store,
+            x_filt[sub],
+            P_filt[sub],
+            x_pred[sub] if store else x_pred,
+            P_pred[sub] if store else P_pred,
+            nis[sub],
+            n_seen[sub],
+            flags[sub],
+        )
+        if failed < 0:
+            break
+        # Divergence: restart from a static fit a little after the frame where the gate failed.
+        start = start + failed + 1
+        reinit.append(start)
+    if store and not reinit:
+        xs, var = ekf.rts_smooth(x_filt, P_filt, x_pred, P_pred, dt, lower, upper)
+    else:  # a restarted filter has no continuous prediction chain to smooth over
+        xs, var = x_filt, np.diagonal(P_filt, axis1=1, axis2=2)
+    q = np.tile(q_full, (T, 1))
+    q[:, free] = xs[:, :n]
+    q_sd = np.zeros_like(q)
+    q_sd[:, free] = np.sqrt(np.maximum(var[:, :n], 0.0))
+    model_points = model.points(q)
+    residual = np.linalg.norm(model_points - positions, axis=2)
+    return TrialFit(q, q_sd, residual, nis, flags.astype(bool), reinit)
+
+
+def _initial_state(model, positions, start, free, q_full, settings):
+    """State at ``start`` from a static fit of the first frame (within 20) that sees enough markers."""
+    n = len(free)
+    for frame in range(start, min(start + 20, len(positions))):
+        if np.isfinite(positions[frame]).all(axis=1).sum() >= max(6, n // 4):
+            q, _ = initial_posture(model, positions[frame], free, q_full)
+            break
+    else:
+        q = q_full.copy()
+    x = np.r_[q[free], np.zeros(n)]
+    P = np.diag(np.r_[np.full(n, settings.initial_angle_sd**2), np.full(n, settings.initial_velocity_sd**2)])
+    return x, P

@@ -1,0 +1,251 @@
+"""The fit stage's hand model: a 32-joint tree (6 palm-pose + 26 ``gabiccini26`` joints) with
+subject geometry as parameters, markers or keypoints attached to its segments.
+
+Seed 000, section 2: "a fully parameterized 26 DoFs kinematic hand model" whose calibration estimates
+"bone lengths and position of the markers with respect to bones" plus soft-tissue coefficients. The
+``contactpose23`` model of seed 001 is the same tree with the wrist and the thumb CMC rotation locked.
+Frames and signs are in docs/hand_conventions.md; the model is written independently of the virtual
+lab's anatomy (its own proportions, untilted nominal axes, its own soft-tissue model).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from graspflow.hand import kinematics as kin
+from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26
+from graspflow.hand.limits import LIMITS_RAD
+
+ROOT_JOINTS: tuple[str, ...] = ("root_tx", "root_ty", "root_tz", "root_rz", "root_ry", "root_rx")
+FINGERS = ("index", "middle", "ring", "little")
+_EX, _EY, _EZ = np.eye(3)
+
+
+def _chain(digit: str) -> tuple[str, ...]:
+    cmc = (f"{digit}_cmc_flex",) if digit in ("ring", "little") else ()
+    return (*cmc, f"{digit}_mcp_abd", f"{digit}_mcp_flex", f"{digit}_pip_flex", f"{digit}_dip_flex")
+
+
+THUMB_CHAIN = ("thumb_cmc_flex", "thumb_cmc_abd", "thumb_cmc_rot", "thumb_mcp_abd", "thumb_mcp_flex", "thumb_ip_flex")
+# Joints in tree order: every parent before its children.
+TREE: tuple[str, ...] = (
+    *ROOT_JOINTS,
+    "wrist_flex",
+    "wrist_dev",
+    *THUMB_CHAIN,
+    *(j for d in FINGERS for j in _chain(d)),
+)
+assert sorted(TREE[6:]) == sorted(GABICCINI26)
+
+# Segment name -> the joint whose frame it moves with.
+SEGMENT_JOINT: dict[str, str] = {
+    "forearm": "root_rx",
+    "palm": "wrist_dev",
+    "thumb_metacarpal": "thumb_cmc_rot",
+    "thumb_proximal": "thumb_mcp_flex",
+    "thumb_distal": "thumb_ip_flex",
+    **{f"{d}_metacarpal": f"{d}_cmc_flex" for d in ("ring", "little")},
+    **{f"{d}_proximal": f"{d}_mcp_flex" for d in FINGERS},
+    **{f"{d}_middle": f"{d}_pip_flex" for d in FINGERS},
+    **{f"{d}_distal": f"{d}_dip_flex" for d in FINGERS},
+}
+SEGMENTS = tuple(SEGMENT_JOINT)
+# Segments with a length along local x (the distance to the next joint or the tip).
+LENGTH_SEGMENTS = (
+    "thumb_metacarpal",
+    "thumb_proximal",
+    "thumb_distal",
+    *(f"{d}_{p}" for d in FINGERS for p in ("proximal", "middle", "distal")),
+)
+
+# The fitter's nominal proportions (fractions of hand length), rounded from published ratios of
+# phalanx and metacarpal lengths to hand length. Calibration adapts them to the subject.
+_NOMINAL_LENGTH = {
+    "index": (0.24, 0.14, 0.10),
+    "middle": (0.26, 0.16, 0.10),
+    "ring": (0.24, 0.15, 0.10),
+    "little": (0.19, 0.11, 0.09),
+    "thumb": (0.24, 0.18, 0.13),
+}
+_NOMINAL_MCP = {"index": (0.46, 0.10, 0.0), "middle": (0.49, 0.0, 0.0)}
+_NOMINAL_CMC = {"ring": (0.07, -0.06, -0.004), "little": (0.06, -0.115, -0.01), "thumb": (0.11, 0.08, -0.04)}
+_NOMINAL_MC = {"ring": (0.39, -0.03, 0.0), "little": (0.355, -0.055, 0.0)}
+_CMC_AXIS_DEG = {"ring": 20.0, "little": 30.0}
+
+
+@dataclass
+class HandGeometry:
+    """A subject's bones: where each digit starts in the palm and how long its segments are (metres)."""
+
+    lengths: dict[str, float]
+    mcp: dict[str, np.ndarray]  # index, middle: MCP centre in the palm frame
+    cmc: dict[str, np.ndarray]  # ring, little, thumb: CMC centre in the palm frame
+    metacarpal: dict[str, np.ndarray]  # ring, little: MCP centre in the metacarpal frame
+    thumb_base: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rotation vector on the nominal base
+
+    @classmethod
+    def nominal(cls, hand_length_m: float = 0.185) -> HandGeometry:
+        L = hand_length_m
+        lengths = {}
+        for digit, parts in _NOMINAL_LENGTH.items():
+            names = ("metacarpal", "proximal", "distal") if digit == "thumb" else ("proximal", "middle", "distal")
+            lengths.update({f"{digit}_{n}": f * L for n, f in zip(names, parts, strict=True)})
+        return cls(
+            lengths=lengths,
+            mcp={d: np.array(v) * L for d, v in _NOMINAL_MCP.items()},
+            cmc={d: np.array(v) * L for d, v in _NOMINAL_CMC.items()},
+            metacarpal={d: np.array(v) * L for d, v in _NOMINAL_MC.items()},
+        )
+
+    # --- a flat vector for calibration --------------------------------------------------------
+    def to_vector(self) -> np.ndarray:
+        return np.concatenate(
+            [
+                [self.lengths[s] for s in LENGTH_SEGMENTS],
+                *(self.mcp[d] for d in ("index", "middle")),
+                *(self.cmc[d] for d in ("ring", "little", "thumb")),
+                *(self.metacarpal[d] for d in ("ring", "little")),
+                self.thumb_base,
+            ]
+        )
+
+    @classmethod
+    def from_vector(cls, v: np.ndarray) -> HandGeometry:
+        n = len(LENGTH_SEGMENTS)
+        k = iter(range(n, len(v), 3))
+        take = lambda: v[next(k) :][:3].copy()  # noqa: E731
+        lengths = {s: float(x) for s, x in zip(LENGTH_SEGMENTS, v[:n], strict=True)}
+        mcp = {d: take() for d in ("index", "middle")}
+        cmc = {d: take() for d in ("ring", "little", "thumb")}
+        metacarpal = {d: take() for d in ("ring", "little")}
+        return cls(lengths, mcp, cmc, metacarpal, take())
+
+
+def _rotvec(v: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.eye(3)
+    return kin._rotation(v / angle, angle)
+
+
+def _nominal_thumb_base() -> np.ndarray:
+    """Thumb base at zero: x radial (+y of the palm), z dorsal, tipped 15 deg palmar."""
+    base = np.column_stack([_EY, -_EX, _EZ])
+    return kin._rotation(_EX, np.deg2rad(-15.0)) @ base
+
+
+@dataclass(frozen=True)
+class PointLayout:
+    """Markers or keypoints on the model: segment, offset in the segment frame, skin joint."""
+
+    name: str
+    points: tuple[str, ...]
+    segments: tuple[str, ...]
+    offsets: np.ndarray  # (n, 3) metres
+    sta_joints: tuple[str | None, ...]
+    rigid_root: tuple[bool, ...]  # on forearm or palm (not near a joint): enough of them fix the pose
+
+    def select(self, names: list[str]) -> PointLayout:
+        idx = [self.points.index(n) for n in names]
+        return replace(
+            self,
+            points=tuple(names),
+            segments=tuple(self.segments[i] for i in idx),
+            offsets=self.offsets[idx],
+            sta_joints=tuple(self.sta_joints[i] for i in idx),
+            rigid_root=tuple(self.rigid_root[i] for i in idx),
+        )
+
+
+@dataclass
+class HandModel:
+    """Geometry + layout -> the arrays of :mod:`graspflow.hand.kinematics`, plus joint bookkeeping."""
+
+    geometry: HandGeometry
+    layout: PointLayout
+    offsets: np.ndarray  # (n_points, 3) current marker offsets (calibrated)
+    sta: np.ndarray  # (n_points, 4) soft-tissue coefficients (zero = no compensation)
+
+    @classmethod
+    def create(cls, layout: PointLayout, geometry: HandGeometry | None = None) -> HandModel:
+        return cls(geometry or HandGeometry.nominal(), layout, layout.offsets.copy(), np.zeros((len(layout.points), 4)))
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return TREE
+
+    def arrays(self):
+        """(parent, kind, axis, fixed, seg, offset, sta_joint, sta, ancestors) for the compiled kernels."""
+        g = self.geometry
+        index = {name: k for k, name in enumerate(TREE)}
+        n = len(TREE)
+        parent = np.full(n, -1, dtype=np.int64)
+        kind = np.zeros(n, dtype=np.int64)
+        axis = np.zeros((n, 3))
+        fixed = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+        for k in range(len(ROOT_JOINTS)):
+            parent[k] = k - 1
+            kind[k] = 1 if k < 3 else 0
+            axis[k] = (_EX, _EY, _EZ, _EZ, _EY, _EX)[k]
+
+        def link(name, parent_name, direction, origin=None, rotation=None):
+            j = index[name]
+            parent[j] = index[parent_name]
+            axis[j] = direction
+            if origin is not None:
+                fixed[j, :3, 3] = origin
+            if rotation is not None:
+                fixed[j, :3, :3] = rotation
+
+        link("wrist_flex", "root_rx", _EY)
+        link("wrist_dev", "wrist_flex", -_EZ)
+        link("thumb_cmc_flex", "wrist_dev", -_EZ, g.cmc["thumb"], _nominal_thumb_base() @ _rotvec(g.thumb_base))
+        link("thumb_cmc_abd", "thumb_cmc_flex", _EY)
+        link("thumb_cmc_rot", "thumb_cmc_abd", _EX)
+        link("thumb_mcp_abd", "thumb_cmc_rot", _EZ, (g.lengths["thumb_metacarpal"], 0, 0))
+        link("thumb_mcp_flex", "thumb_mcp_abd", _EY)
+        link("thumb_ip_flex", "thumb_mcp_flex", _EY, (g.lengths["thumb_proximal"], 0, 0))
+        for d in FINGERS:
+            if d in ("ring", "little"):
+                a = np.deg2rad(_CMC_AXIS_DEG[d])
+                link(f"{d}_cmc_flex", "wrist_dev", np.array([np.sin(a), np.cos(a), 0.0]), g.cmc[d])
+                link(f"{d}_mcp_abd", f"{d}_cmc_flex", _EZ, g.metacarpal[d])
+            else:
+                link(f"{d}_mcp_abd", "wrist_dev", _EZ, g.mcp[d])
+            link(f"{d}_mcp_flex", f"{d}_mcp_abd", _EY)
+            link(f"{d}_pip_flex", f"{d}_mcp_flex", _EY, (g.lengths[f"{d}_proximal"], 0, 0))
+            link(f"{d}_dip_flex", f"{d}_pip_flex", _EY, (g.lengths[f"{d}_middle"], 0, 0))
+        seg = np.array([index[SEGMENT_JOINT[s]] for s in self.layout.segments], dtype=np.int64)
+        sta_joint = np.array([index[j] if j else -1 for j in self.layout.sta_joints], dtype=np.int64)
+        ancestors = kin.ancestor_mask(parent, seg)
+        return parent, kind, axis, fixed, seg, self.offsets, sta_joint, self.sta, ancestors
+
+    def points(self, q_tree: np.ndarray) -> np.ndarray:
+        """Point positions (n_frames, n_points, 3) for postures in tree order (n_frames, 32)."""
+        parent, kind, axis, fixed, seg, offset, sta_joint, sta, _ = self.arrays()
+        return kin.points_batch(np.atleast_2d(q_tree), parent, kind, axis, fixed, seg, offset, sta_joint, sta)
+
+    def points_and_jacobian(self, q_tree: np.ndarray, arrays=None):
+        a = arrays or self.arrays()
+        return kin.points_and_jacobian(q_tree, *a)
+
+
+# --- joint order bookkeeping ---------------------------------------------------------------------
+def tree_index(names) -> np.ndarray:
+    return np.array([TREE.index(n) for n in names])
+
+
+def limits_tree() -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds in tree order (palm pose unbounded)."""
+    lower = np.full(len(TREE), -np.inf)
+    upper = np.full(len(TREE), np.inf)
+    for k, name in enumerate(TREE):
+        if name in LIMITS_RAD:
+            lower[k], upper[k] = LIMITS_RAD[name]
+    return lower, upper
+
+
+CONTACTPOSE23_LOCKED = ("wrist_flex", "wrist_dev", "thumb_cmc_rot")
+assert set(TREE[6:]) - set(CONTACTPOSE23_LOCKED) == set(CONTACTPOSE23)
