@@ -138,33 +138,33 @@ ingest:
     - {{kind: c3d, path: {root}/data/mocap/S1_session1.c3d, subject: S1,
        segmentation: {{kind: table, path: {root}/data/mocap/S1_session1_trials.csv}}}}
 fit:
-  calibration: {{frames: 30, soft_tissue: {sta}}}
-  executor: {{kind: joblib, workers: 2}}
+  calibration: {{frames: 30}}
+  executor: {executor}
 """
+
+
+def _fit_lab(root, executor: str) -> dict:
+    from typer.testing import CliRunner
+
+    config = root / "fit.yaml"
+    config.write_text(LAB_FIT.format(root=root, executor=executor))
+    result = CliRunner().invoke(app, ["run", str(config), "-q"])
+    assert result.exit_code == 0, result.output
+    names = ("joint_angles", "residuals", "calibration")
+    return {name: read_table(root / "run" / "fit" / f"{name}.parquet") for name in names}
 
 
 @pytest.fixture(scope="module")
 def lab_fits(tmp_path_factory):
-    """The small lab recording fitted with and without soft-tissue compensation."""
-    from typer.testing import CliRunner
-
+    """The small lab recording fitted with two joblib processes."""
     root = tmp_path_factory.mktemp("fit")
-    results = {}
-    for sta in ("true", "false"):
-        config = root / f"fit_{sta}.yaml"
-        config.write_text(LAB_FIT.format(root=root, sta=sta))
-        result = CliRunner().invoke(app, ["run", str(config), "-q"])
-        assert result.exit_code == 0, result.output
-        results[sta] = {
-            name: read_table(root / "run" / "fit" / f"{name}.parquet")
-            for name in ("joint_angles", "residuals", "calibration")
-        }
+    results = {"joblib": _fit_lab(root, "{kind: joblib, workers: 2}"), "root": root}
     results["truth"] = read_table(root / "data" / "mocap" / "truth_angles.parquet")
     return results
 
 
 def test_lab_fit_accuracy_and_outputs(lab_fits):
-    fitted = lab_fits["true"]
+    fitted = lab_fits["joblib"]
     angles = fitted["joint_angles"]
     assert len(angles) == 4 * 5760  # the reference trial is used for calibration, not fitted
     errors = angle_errors_deg(angles, lab_fits["truth"])
@@ -183,3 +183,18 @@ def test_lab_fit_accuracy_and_outputs(lab_fits):
     assert (angles[[f"{j}_sd" for j in GABICCINI26]].to_numpy() > 0).all()
     calibration = fitted["calibration"]
     assert calibration.loc[calibration["parameter"] == "residual_rms", "value"].iloc[0] < 0.0012
+
+
+def test_dask_executor_gives_the_joblib_result(lab_fits):
+    """The same fit spread over a Dask LocalCluster (a real scheduler and worker) matches joblib's."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        dask = _fit_lab(lab_fits["root"], f"{{kind: dask, address: '{cluster.scheduler_address}'}}")
+    np.testing.assert_allclose(
+        dask["joint_angles"].drop(columns=["subject"]).to_numpy(float),
+        lab_fits["joblib"]["joint_angles"].drop(columns=["subject"]).to_numpy(float),
+        rtol=0,
+        atol=1e-12,
+        equal_nan=True,
+    )

@@ -13,6 +13,10 @@ class CalibrationSettings(StrictModel):
     frames: int = Field(40, ge=5, description="calibration frames per subject, spread over the range of motion")
     soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
     max_nfev: PositiveInt = 60
+    offset_prior_mm: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
+        (5.0, 1.5, 1.5), description="prior sd of marker offsets along / across / above the bone"
+    )
+    length_prior: PositiveFloat = Field(0.15, description="prior sd of bone lengths, fraction of nominal")
 
 
 class FilterConfig(StrictModel):
