@@ -4,31 +4,49 @@ from __future__ import annotations
 
 from graspflow.errors import ArtifactError
 from graspflow.fit.run import fit_markers
+from graspflow.fit.static import fit_keypoints
 from graspflow.io.artifacts import artifact_path, read_table
 from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
 
 
 def _inputs(config) -> list:
-    return [artifact_path(config.stage_dir("ingest"), name) for name in ("markers", "trials")]
+    """The ingest tables this stage reads: trials, and markers and/or keypoints where ingest wrote them."""
+    folder = config.stage_dir("ingest")
+    names = ["trials", "markers"] + (["keypoints"] if config.fit.keypoints else [])
+    return [artifact_path(folder, n) for n in names if n == "trials" or artifact_path(folder, n).is_file()]
 
 
 def run(ctx: StageContext) -> StageOutput:
-    markers_path, trials_path = _inputs(ctx.config)
-    if not markers_path.is_file():
-        raise ArtifactError(f"{markers_path}: no markers artifact", hint="the fit stage needs marker sources in ingest")
-    markers = read_table(markers_path)
-    trials = read_table(trials_path)
-    progress = ctx.progress("fit trials")
-    result = fit_markers(markers, trials, ctx.config.fit, ctx.config.seed, progress=progress)
-    return StageOutput(result.tables, result.summary)
+    paths = {p.stem: p for p in _inputs(ctx.config)}
+    if not paths["trials"].is_file():
+        raise ArtifactError(f"{paths['trials']}: no trials artifact", hint="run the ingest stage first")
+    if "markers" not in paths and "keypoints" not in paths:
+        raise ArtifactError(
+            f"{paths['trials'].parent}: no markers or keypoints to fit",
+            hint="the fit stage needs marker or ContactPose sources in ingest",
+        )
+    tables, summary = {}, []
+    if "markers" in paths:
+        trials = read_table(paths["trials"])
+        result = fit_markers(
+            read_table(paths["markers"]), trials, ctx.config.fit, ctx.config.seed, progress=ctx.progress("fit trials")
+        )
+        tables.update(result.tables)
+        summary += result.summary
+    if "keypoints" in paths:
+        result = fit_keypoints(read_table(paths["keypoints"]))
+        tables.update(result.tables)
+        summary += result.summary
+    return StageOutput(tables, summary)
 
 
-STAGE = StageSpec(name="fit", code_version="1", input_files=_inputs, run=run)
+STAGE = StageSpec(name="fit", code_version="2", input_files=_inputs, run=run)
 
 HELP = (
     "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "
     "identify every trial's joint angles with an EKF; reads <run_dir>/ingest/markers.parquet and trials.parquet, "
-    "writes <run_dir>/fit/joint_angles, residuals, calibration."
+    "writes <run_dir>/fit/joint_angles, residuals, calibration; ContactPose keypoints are fitted to contactpose23 "
+    "(keypoint_angles, keypoint_residuals)."
 )
 app = single_stage_app(STAGE, HELP)
 

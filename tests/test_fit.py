@@ -198,3 +198,40 @@ def test_dask_executor_gives_the_joblib_result(lab_fits):
         atol=1e-12,
         equal_nan=True,
     )
+
+
+def test_static_keypoint_fit_on_lab_contactpose(tmp_path, runner):
+    config = tmp_path / "cp.yaml"
+    config.write_text(f"""
+run_dir: {tmp_path}/run
+seed: 2
+lab:
+  out_dir: {tmp_path}/data
+  mocap: null
+  contactpose: {{participants: 2, objects: 8}}
+  icub: null
+  cups: null
+ingest:
+  sources:
+    - {{kind: contactpose, path: {tmp_path}/data/contactpose}}
+fit: {{}}
+""")
+    result = runner.invoke(app, ["run", str(config), "-q"])
+    assert result.exit_code == 0, result.output
+    angles = read_table(tmp_path / "run" / "fit" / "keypoint_angles.parquet")
+    trials = read_table(tmp_path / "run" / "ingest" / "trials.parquet")
+    truth = read_table(tmp_path / "data" / "contactpose" / "truth_angles.parquet")
+    truth["subject"] = truth["participant"].astype(str)
+    joined = angles.merge(
+        trials[["subject", "session", "trial", "object", "intent"]], on=["subject", "session", "trial"]
+    )
+    joined = joined.merge(truth, on=["subject", "object", "intent", "hand"], suffixes=("", "_true"))
+    from graspflow.hand.joints import CONTACTPOSE23
+
+    assert len(joined) == len(truth) == len(angles)
+    errors = np.rad2deg(
+        joined[list(CONTACTPOSE23)].to_numpy() - joined[[f"{j}_true" for j in CONTACTPOSE23]].to_numpy()
+    )
+    # Keypoints carry 2 mm noise on bones of 2-5 cm: measured 8 deg RMS, 2.8 mm keypoint residual.
+    assert np.sqrt(np.mean(errors**2)) < 10.0
+    assert np.sqrt(np.mean(angles["residual_rms_m"] ** 2)) < 0.0035

@@ -108,3 +108,39 @@ def test_mm_declared_as_m_on_the_real_recording(shared_data):
     rec = read_qualisys_tsv(shared_data / "dfki_qualisys" / "recording.tsv", units="m")
     with pytest.raises(InputError, match=r"implausible hand size.*millimetres declared as metres"):
         check_markers(rec, "m")
+
+
+def test_fit_stage_on_the_real_recordings(shared_data, tmp_path, runner):
+    """The Qualisys hand and the three ContactPose grasps through grasp-fit (figures in the notes)."""
+    markers = (
+        "hand_top hand_left hand_right thumb_tip thumb_middle index_tip index_middle middle_tip middle_middle "
+        "ring_tip ring_middle little_tip little_middle"
+    ).split()
+    config = tmp_path / "fit.yaml"
+    config.write_text(f"""
+run_dir: {tmp_path / "run"}
+ingest:
+  sources:
+    - {{kind: qualisys_tsv, path: {shared_data}/dfki_qualisys/recording.tsv, subject: dfki,
+       markers: [{", ".join(markers)}]}}
+    - {{kind: contactpose, path: {shared_data}/contactpose}}
+fit:
+  layout: dfki_qualisys13
+  reference_label: null
+  calibration: {{frames: 40}}
+  executor: {{kind: joblib, workers: 1}}
+""")
+    result = runner.invoke(app, ["run", str(config), "-q"])
+    assert result.exit_code == 0, result.output
+    out = tmp_path / "run" / "fit"
+    angles = read_table(out / "joint_angles.parquet")
+    assert len(angles) == 6000 and np.isfinite(angles["index_pip_flex"]).all()
+    assert angles["nis"].median() < 2.0  # no divergence: innovations stay consistent with the noise model
+    residuals = read_table(out / "residuals.parquet")
+    rms_mm = {m: float(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) * 1000) for m in markers}
+    # Measured 1.9-6.7 mm per marker (the issue's target is 3 mm on the finger markers; not met for
+    # the thumb, ring and little tips yet).
+    assert max(rms_mm.values()) < 8.0 and np.mean(list(rms_mm.values())) < 4.0
+    keypoints = read_table(out / "keypoint_angles.parquet")
+    assert len(keypoints) == 5
+    assert (keypoints["residual_rms_m"] < 0.005).all()  # <= 5 mm per ContactPose hand

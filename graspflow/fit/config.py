@@ -45,6 +45,7 @@ class FitConfig(StrictModel):
         "reference_flat", description="trials with this label hold the zero posture; used by calibration"
     )
     max_trials: int | None = Field(None, ge=1, description="fit only the first N trials per subject (quick runs)")
+    keypoints: bool = Field(True, description="also fit ingested hand keypoints (ContactPose) to contactpose23")
     calibration: CalibrationSettings = CalibrationSettings()
     filter: FilterConfig = FilterConfig()
     executor: Annotated[JoblibExecutor | DaskExecutor, Field(discriminator="kind")] = JoblibExecutor()

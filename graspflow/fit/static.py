@@ -1,0 +1,133 @@
+"""Static fits of hand keypoints (ContactPose, OpenPose 21) to the ``contactpose23`` model (seed 001).
+
+Seed 001 turns each grasp's 21 keypoints into 23 angles; the thumb base and the finger bases are
+"calculated as mean over all the hand shapes of all participants". Here the digit bases (MCP and CMC
+positions, the thumb base orientation) and bone lengths are calibrated per participant over all of
+their grasps, the thumb CMC rotation (not one of the 23) is held at its mean over all hands (found in
+a first pass where it is free), and the wrist does not exist (the palm is the root). A left hand is
+mirrored (y -> -y) and fitted as a right hand, so both hands share the angle conventions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from graspflow.fit.calibration import calibrate
+from graspflow.fit.ik import initial_posture
+from graspflow.hand.joints import CONTACTPOSE23, OPENPOSE21
+from graspflow.hand.model import CONTACTPOSE23_LOCKED, TREE, HandGeometry, HandModel, PointLayout, tree_index
+from graspflow.io.artifacts import Column, Table
+
+_SEGMENT_OF = {"wrist": "palm"}
+for _digit, _chain in {
+    "thumb": ("thumb_metacarpal", "thumb_proximal", "thumb_distal", "thumb_distal"),
+    **{
+        d: (f"{d}_proximal", f"{d}_middle", f"{d}_distal", f"{d}_distal") for d in ("index", "middle", "ring", "little")
+    },
+}.items():
+    for _k, _segment in enumerate(_chain, start=1):
+        _SEGMENT_OF[f"{_digit}_{_k}"] = _segment
+
+
+def keypoint_layout(geometry: HandGeometry) -> PointLayout:
+    """OpenPose-21 keypoints as points of the model: joint centres, and tips at the distal bones' ends."""
+    offsets = np.zeros((len(OPENPOSE21), 3))
+    for k, name in enumerate(OPENPOSE21):
+        if name.endswith("_4"):
+            offsets[k, 0] = geometry.lengths[_SEGMENT_OF[name]]
+    # The wrist and the digits' base joint centres do not move with the finger angles (ring and little
+    # only slightly, with their CMC): together they fix the palm pose.
+    palm_fixed = ("wrist", "thumb_1", "index_1", "middle_1", "ring_1", "little_1")
+    return PointLayout(
+        "openpose21",
+        OPENPOSE21,
+        tuple(_SEGMENT_OF[n] for n in OPENPOSE21),
+        offsets,
+        (None,) * len(OPENPOSE21),
+        tuple(n in palm_fixed for n in OPENPOSE21),
+    )
+
+
+@dataclass
+class StaticFit:
+    tables: dict[str, Table]
+    summary: list[str]
+
+
+def _hand_points(keypoints: pd.DataFrame) -> np.ndarray:
+    columns = [f"{k}_{a}" for k in OPENPOSE21 for a in "xyz"]
+    points = keypoints[columns].to_numpy(np.float64, copy=True).reshape(len(keypoints), len(OPENPOSE21), 3)
+    left = (keypoints["hand"] == "left").to_numpy()
+    points[left, :, 1] *= -1.0  # mirror a left hand into a right one
+    return points
+
+
+def fit_keypoints(keypoints: pd.DataFrame, *, frames_per_participant: int = 30, max_nfev: int = 40) -> StaticFit:
+    """Angles of every valid hand in ``keypoints`` (the ingest table), participant by participant."""
+    points = _hand_points(keypoints)
+    all_free = np.array([k for k, n in enumerate(TREE) if n not in ("wrist_flex", "wrist_dev")])
+    locked_free = np.array([k for k, n in enumerate(TREE) if n not in CONTACTPOSE23_LOCKED])
+    rot = TREE.index("thumb_cmc_rot")
+    models: dict[str, HandModel] = {}
+    first_pass: dict[str, np.ndarray] = {}
+    for subject, rows in keypoints.groupby("subject", sort=False):
+        index = np.flatnonzero(keypoints.index.isin(rows.index))
+        geometry = HandGeometry.nominal()
+        start = HandModel.create(keypoint_layout(geometry), geometry)
+        chosen = index[:: max(1, len(index) // frames_per_participant)][:frames_per_participant]
+        calibration = calibrate(
+            start,
+            points,
+            chosen,
+            all_free,
+            np.zeros(len(TREE)),
+            with_sta=False,
+            marker_sd=0.003,
+            offset_prior_m=(0.005, 0.0002, 0.0002),
+            max_nfev=max_nfev,
+        )
+        models[subject] = calibration.apply(start)
+        first_pass[subject] = np.array(
+            [initial_posture(models[subject], points[i], all_free, np.zeros(len(TREE)))[0] for i in index]
+        )
+    mean_rotation = float(np.mean(np.concatenate([q[:, rot] for q in first_pass.values()])))
+    angle_rows, residual_rows = [], []
+    joints = tree_index(CONTACTPOSE23)
+    for subject, rows in keypoints.groupby("subject", sort=False):
+        index = np.flatnonzero(keypoints.index.isin(rows.index))
+        model = models[subject]
+        for i, start in zip(index, first_pass[subject], strict=True):
+            q0 = start.copy()
+            q0[rot] = mean_rotation
+            q, _ = initial_posture(model, points[i], locked_free, q0)
+            errors = np.linalg.norm(model.points(q)[0] - points[i], axis=1)
+            ids = keypoints.iloc[i][["subject", "session", "trial", "frame", "hand"]].to_dict()
+            angle_rows.append(
+                {
+                    **ids,
+                    **{j: q[k] for j, k in zip(CONTACTPOSE23, joints, strict=True)},
+                    "thumb_cmc_rot": mean_rotation,
+                    "residual_rms_m": float(np.sqrt(np.mean(errors**2))),
+                }
+            )
+            residual_rows.append({**ids, **dict(zip(OPENPOSE21, errors, strict=True))})
+    angles = pd.DataFrame(angle_rows)
+    residuals = pd.DataFrame(residual_rows)
+    columns = {j: Column("rad", "fitted joint angle (contactpose23)") for j in CONTACTPOSE23}
+    columns["thumb_cmc_rot"] = Column("rad", "thumb CMC rotation held at its mean over all hands (seed 001)")
+    columns["residual_rms_m"] = Column("m", "RMS keypoint residual of this hand")
+    summary = [
+        f"{len(angles)} hands of {keypoints['subject'].nunique()} participants fitted to contactpose23: "
+        f"keypoint residual {np.sqrt(np.mean(angles['residual_rms_m'] ** 2)) * 1000:.2f} mm RMS, "
+        f"thumb CMC rotation held at {np.rad2deg(mean_rotation):.1f} deg"
+    ]
+    return StaticFit(
+        {
+            "keypoint_angles": Table(angles, columns),
+            "keypoint_residuals": Table(residuals, {k: Column("m", "keypoint residual") for k in OPENPOSE21}),
+        },
+        summary,
+    )
