@@ -50,7 +50,6 @@ def fit_trial(
 ) -> TrialFit:
     """Run the EKF (and smoother) over one trial of marker positions (T, n_points, 3)."""
     arrays = model.arrays()
-    parent, kind, axis, fixed, seg, offset, sta_joint, sta, ancestors = arrays
     T = positions.shape[0]
     n = len(free)
     dt = 1.0 / rate_hz
@@ -102,15 +101,7 @@ def fit_trial(
             settings.gate,
             settings.min_root_markers,
             rigid,
-            parent,
-            kind,
-            axis,
-            fixed,
-            seg,
-            offset,
-            sta_joint,
-            sta,
-            ancestors,
+            *arrays,
             store,
             x_filt[sub],
             P_filt[sub],
