@@ -23,5 +23,5 @@ ingest:
 fit:
   layout: lab27
   reference_label: reference_flat
-  calibration: {frames: 40}
+  calibration: {frames: 60}
   executor: {kind: joblib, workers: 2}

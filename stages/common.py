@@ -16,7 +16,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 import graspflow
 from graspflow.config.loading import GraspflowConfig, load_config
 from graspflow.errors import GraspflowError
-from graspflow.io.artifacts import Provenance, Table, ensure_writable, write_tables
+from graspflow.io.artifacts import Provenance, Table, ensure_writable, write_figure, write_tables
 from graspflow.io.hashing import sha256_file
 from graspflow.pipeline.staleness import why_stale
 
@@ -28,6 +28,7 @@ console = Console(stderr=True, highlight=False, soft_wrap=True)
 class StageOutput:
     tables: dict[str, Table]
     summary: list[str] = field(default_factory=list)
+    figures: dict[str, object] = field(default_factory=dict)  # file stem -> matplotlib figure
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,8 @@ def execute(spec: StageSpec, config: GraspflowConfig, *, force: bool, quiet: boo
         seed=config.seed,
     )
     written = write_tables(stage_dir, output.tables, provenance)
+    for stem, figure in output.figures.items():
+        write_figure(figure, stage_dir / "figures" / f"{stem}.png")
     if not quiet:
         for line in output.summary:
             console.print(f"  {line}")

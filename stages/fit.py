@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 from graspflow.errors import ArtifactError
+from graspflow.fit.figures import angle_traces, residual_per_marker
 from graspflow.fit.run import fit_markers
 from graspflow.fit.static import fit_keypoints
 from graspflow.io.artifacts import artifact_path, read_table
 from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
+
+TRACE_JOINTS = ["thumb_cmc_abd", "index_mcp_flex", "index_pip_flex", "middle_mcp_flex", "little_pip_flex"]
 
 
 def _inputs(config) -> list:
@@ -25,7 +28,7 @@ def run(ctx: StageContext) -> StageOutput:
             f"{paths['trials'].parent}: no markers or keypoints to fit",
             hint="the fit stage needs marker or ContactPose sources in ingest",
         )
-    tables, summary = {}, []
+    tables, summary, figures = {}, [], {}
     if "markers" in paths:
         trials = read_table(paths["trials"])
         result = fit_markers(
@@ -33,14 +36,16 @@ def run(ctx: StageContext) -> StageOutput:
         )
         tables.update(result.tables)
         summary += result.summary
+        figures["residual_per_marker"] = residual_per_marker(result.tables["residuals"].frame)
+        figures["angle_traces"] = angle_traces(result.tables["joint_angles"].frame, TRACE_JOINTS)
     if "keypoints" in paths:
         result = fit_keypoints(read_table(paths["keypoints"]))
         tables.update(result.tables)
         summary += result.summary
-    return StageOutput(tables, summary)
+    return StageOutput(tables, summary, figures)
 
 
-STAGE = StageSpec(name="fit", code_version="2", input_files=_inputs, run=run)
+STAGE = StageSpec(name="fit", code_version="3", input_files=_inputs, run=run)
 
 HELP = (
     "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.sparse import lil_matrix
+from scipy.sparse import coo_matrix
 
 from graspflow.fit.ik import initial_posture, kabsch
 from graspflow.hand import kinematics as kin
@@ -91,7 +91,10 @@ def calibrate(
     geometry0 = model.geometry.to_vector()
     n_geo = len(geometry0)
     sta_points = np.array([j is not None for j in model.layout.sta_joints]) if with_sta else np.zeros(n_points, bool)
-    n_sta = int(sta_points.sum()) * 4
+    # Skin sliding is estimated as quadratic in the joint angle (along and above the bone). Linear
+    # terms are left out: a displacement proportional to the angle trades against the angle itself
+    # (a scale error) and biased interphalangeal angles by about 4 deg on noiseless lab data.
+    n_sta = int(sta_points.sum()) * 2
     n_free = len(free)
     # Starting postures: static IK per frame with the nominal model.
     start = np.array([initial_posture(model, data[k], free, rest)[0] for k in range(n_frames)])
@@ -103,15 +106,19 @@ def calibrate(
     observed = np.nan_to_num(data)
     q_all = start.copy()
     lower_q, upper_q = limits_tree()
+    # Prior sd of the geometry: bone lengths relative to nominal, digit bases in metres, and the thumb
+    # base orientation (a rotation vector, the last 3 entries) in radians.
     length_scale = np.r_[
-        np.abs(geometry0[: len(LENGTH_SEGMENTS)]) * length_prior, np.full(n_geo - len(LENGTH_SEGMENTS), 0.006)
+        np.abs(geometry0[: len(LENGTH_SEGMENTS)]) * length_prior,
+        np.full(n_geo - len(LENGTH_SEGMENTS) - 3, 0.006),
+        np.full(3, 0.2),
     ]
 
     def unpack(x):
         geometry = HandGeometry.from_vector(x[:n_geo])
         offsets = x[n_geo : n_geo + 3 * n_points].reshape(n_points, 3)
         sta = np.zeros((n_points, 4))
-        sta[sta_points] = x[n_geo + 3 * n_points : n_geo + 3 * n_points + n_sta].reshape(-1, 4)
+        sta[np.ix_(sta_points, [1, 3])] = x[n_geo + 3 * n_points : n_geo + 3 * n_points + n_sta].reshape(-1, 2)
         q = q_all.copy()
         q[:, free] = x[n_geo + 3 * n_points + n_sta :].reshape(n_frames, n_free)
         return geometry, offsets, sta, q
@@ -136,14 +143,73 @@ def calibrate(
     # plus skin) and its lateral place much better. Tight height priors also pin each joint's zero:
     # a segment carrying one marker could otherwise trade a constant angle for a rotated offset.
     offset_sd = np.tile(np.asarray(offset_prior_m, dtype=float), n_points)
-    sparsity = _sparsity(n_frames, n_points, n_geo, n_sta, sta_points, n_free, np.flatnonzero(is_reference), held)
-    lower = np.r_[np.full(n_geo + 3 * n_points + n_sta, -np.inf), np.tile(lower_q[free], n_frames)]
-    upper = np.r_[np.full(n_geo + 3 * n_points + n_sta, np.inf), np.tile(upper_q[free], n_frames)]
+    n_global = n_geo + 3 * n_points + n_sta
+    sta_rows = np.flatnonzero(sta_points)
+    held_cols = np.array([n_global + f * n_free + h for f in np.flatnonzero(is_reference) for h in held], dtype=int)
+
+    def jacobian(x):
+        """Analytic in the postures, marker offsets and skin terms; finite differences in the geometry."""
+        geometry, offsets, sta, q = unpack(x)
+        trial = HandModel(geometry, model.layout, offsets, sta)
+        parent, kind, axis, fixed, seg, _, sta_joint, _, ancestors = trial.arrays()
+        mask = np.repeat(seen, 3, axis=1).reshape(n_frames, n_points * 3)
+        blocks_r, blocks_c, blocks_v = [], [], []
+        # d(points)/d(posture): one dense (3 n_points x n_free) block per frame.
+        for f in range(n_frames):
+            _, jac = kin.points_and_jacobian(q[f], parent, kind, axis, fixed, seg, offsets, sta_joint, sta, ancestors)
+            block = jac[:, free] * mask[f][:, None] / marker_sd
+            r, c = np.nonzero(block)
+            blocks_r.append(f * 3 * n_points + r)
+            blocks_c.append(n_global + f * n_free + c)
+            blocks_v.append(block[r, c])
+        # d(points)/d(offset) = R_segment; d/d(skin) = R_segment (t^2, 0, 0) and R_segment (0, 0, t^2).
+        rotations = kin.point_frames_batch(q, parent, kind, axis, fixed, seg)  # (F, P, 3, 3)
+        f_idx, p_idx, a_idx, b_idx = np.meshgrid(
+            np.arange(n_frames), np.arange(n_points), np.arange(3), np.arange(3), indexing="ij"
+        )
+        values = rotations * seen[:, :, None, None] / marker_sd
+        blocks_r.append(((f_idx * n_points + p_idx) * 3 + a_idx).ravel())
+        blocks_c.append((n_geo + 3 * p_idx + b_idx).ravel())
+        blocks_v.append(values.ravel())
+        for k, p in enumerate(sta_rows):
+            theta2 = q[:, sta_joint[p]] ** 2 * seen[:, p] / marker_sd
+            for slot, b in ((0, 0), (1, 2)):
+                rows = (np.arange(n_frames)[:, None] * n_points + p) * 3 + np.arange(3)[None, :]
+                blocks_r.append(rows.ravel())
+                blocks_c.append(np.full(rows.size, n_geo + 3 * n_points + 2 * k + slot))
+                blocks_v.append((rotations[:, p, :, b] * theta2[:, None]).ravel())
+        # Geometry by forward differences (the fixed transforms depend on it in many small ways).
+        base = residuals(x)[: n_frames * n_points * 3]
+        for g in range(n_geo):
+            step = 1e-6
+            shifted = x.copy()
+            shifted[g] += step
+            column = (residuals(shifted)[: n_frames * n_points * 3] - base) / step
+            r = np.flatnonzero(column)
+            blocks_r.append(r)
+            blocks_c.append(np.full(r.size, g))
+            blocks_v.append(column[r])
+        # Priors: diagonal.
+        prior_rows = n_frames * n_points * 3 + np.arange(n_global)
+        blocks_r.append(prior_rows)
+        blocks_c.append(np.arange(n_global))
+        blocks_v.append(1.0 / np.r_[length_scale, offset_sd, np.full(n_sta, sta_prior_m)])
+        blocks_r.append(n_frames * n_points * 3 + n_global + np.arange(len(held_cols)))
+        blocks_c.append(held_cols)
+        blocks_v.append(np.full(len(held_cols), 1.0 / reference_sd))
+        rows = np.concatenate(blocks_r)
+        cols = np.concatenate(blocks_c)
+        vals = np.concatenate(blocks_v)
+        shape = (n_frames * n_points * 3 + n_global + len(held_cols), n_global + n_frames * n_free)
+        return coo_matrix((vals, (rows, cols)), shape=shape).tocsr()
+
+    lower = np.r_[np.full(n_global, -np.inf), np.tile(lower_q[free], n_frames)]
+    upper = np.r_[np.full(n_global, np.inf), np.tile(upper_q[free], n_frames)]
     x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
     result = least_squares(
         residuals,
         x0,
-        jac_sparsity=sparsity,
+        jac=jacobian,
         bounds=(lower, upper),
         loss="soft_l1",
         f_scale=3.0,
@@ -157,31 +223,3 @@ def calibrate(
     errors = np.linalg.norm(fitted.points(q) - data, axis=2)
     per_marker = np.sqrt(np.nanmean(errors**2, axis=0))
     return Calibration(subject, geometry, offsets, sta, frames, float(np.sqrt(np.nanmean(errors**2))), per_marker)
-
-
-def _sparsity(n_frames, n_points, n_geo, n_sta, sta_points, n_free, reference_frames, held):
-    """Which residual depends on which unknown (for finite differences with column grouping)."""
-    n_prior = n_geo + 3 * n_points + n_sta
-    n_rows = n_frames * n_points * 3 + n_prior + len(reference_frames) * len(held)
-    n_cols = n_geo + 3 * n_points + n_sta + n_frames * n_free
-    pattern = lil_matrix((n_rows, n_cols), dtype=np.int8)
-    marker_rows = n_frames * n_points * 3
-    pattern[:marker_rows, :n_geo] = 1
-    sta_index = np.cumsum(sta_points) - 1
-    for f in range(n_frames):
-        for p in range(n_points):
-            rows = slice((f * n_points + p) * 3, (f * n_points + p) * 3 + 3)
-            pattern[rows, n_geo + 3 * p : n_geo + 3 * p + 3] = 1
-            if sta_points[p]:
-                c = n_geo + 3 * n_points + 4 * sta_index[p]
-                pattern[rows, c : c + 4] = 1
-            c = n_geo + 3 * n_points + n_sta + f * n_free
-            pattern[rows, c : c + n_free] = 1
-    prior_rows = np.arange(marker_rows, marker_rows + n_prior)
-    pattern[prior_rows, np.arange(n_prior)] = 1
-    row = marker_rows + n_prior
-    for f in reference_frames:
-        for h in held:
-            pattern[row, n_prior + f * n_free + h] = 1
-            row += 1
-    return pattern.tocsr()

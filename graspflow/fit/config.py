@@ -10,7 +10,7 @@ from graspflow.config.types import StrictModel
 
 
 class CalibrationSettings(StrictModel):
-    frames: int = Field(40, ge=5, description="calibration frames per subject, spread over the range of motion")
+    frames: int = Field(60, ge=5, description="calibration frames per subject, spread over the range of motion")
     soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
     max_nfev: PositiveInt = 60
     offset_prior_mm: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(

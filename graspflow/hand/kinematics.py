@@ -175,3 +175,18 @@ def ancestor_mask(parent: np.ndarray, seg: np.ndarray) -> np.ndarray:
             mask[p, j] = True
             j = parent[j]
     return mask
+
+
+@njit(cache=True)
+def point_frames_batch(qs, parent, kind, axis, fixed, seg):
+    """Rotation (n_frames, n_points, 3, 3) of the segment frame each point is attached to."""
+    n_frames, n_joints = qs.shape
+    n_points = seg.shape[0]
+    out = np.empty((n_frames, n_points, 3, 3))
+    rot = np.empty((n_joints, 3, 3))
+    pos = np.empty((n_joints, 3))
+    for i in range(n_frames):
+        joint_frames(qs[i], parent, kind, axis, fixed, rot, pos)
+        for p in range(n_points):
+            out[i, p] = rot[seg[p]]
+    return out

@@ -223,3 +223,19 @@ def describe(path: str | Path) -> dict[str, Any]:
         "columns": [(f.name, str(f.type)) for f in schema],
         "provenance": read_provenance(path),
     }
+
+
+def write_figure(figure, path: str | Path, dpi: int = 110) -> Path:
+    """Save a matplotlib figure as PNG atomically (temporary file, then rename) and close it."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    ensure_writable(path.parent)
+    temporary = path.parent / f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}"
+    try:
+        figure.savefig(temporary, dpi=dpi, format="png")
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+        plt.close(figure)
+    return path

@@ -53,9 +53,10 @@ def lab_marker_layout(hand: LabHand) -> tuple[LabMarker, ...]:
             LabMarker(f"{digit}_middle", f"{digit}_middle", 0.5, 0.0, 0.008, f"{digit}_pip_flex", weight),
             LabMarker(f"{digit}_nail", f"{digit}_distal", 0.6, 0.0, 0.007, None, 1.5 * weight),
         ]
-    cmc = hand.segment("thumb_metacarpal").origin
+    # Two markers on the thumb metacarpal (dorsal and on its radial side) make its axial rotation
+    # observable; one marker per thumb segment leaves CMC rotation and MCP abduction confounded.
     markers += [
-        LabMarker("thumb_base", "palm", cmc[0], cmc[1], cmc[2] + 0.014, "thumb_cmc_abd", 2.5),
+        LabMarker("thumb_metacarpal_side", "thumb_metacarpal", 0.45, 0.011, 0.004, None, 2.5),
         LabMarker("thumb_metacarpal", "thumb_metacarpal", 0.55, 0.0, 0.012, None, 2.5),
         LabMarker("thumb_proximal", "thumb_proximal", 0.5, 0.0, 0.009, "thumb_mcp_flex", 2.5),
         LabMarker("thumb_nail", "thumb_distal", 0.6, 0.0, 0.007, None, 2.5),

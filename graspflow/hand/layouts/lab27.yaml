@@ -27,7 +27,7 @@ markers:
   - {name: little_proximal, segment: little_proximal, offset: [0.0176, 0.0, 0.009]}
   - {name: little_middle, segment: little_middle, offset: [0.0102, 0.0, 0.008], sta_joint: little_pip_flex}
   - {name: little_nail, segment: little_distal, offset: [0.01, 0.0, 0.007]}
-  - {name: thumb_base, segment: palm, offset: [0.0204, 0.0148, 0.0066], sta_joint: thumb_cmc_abd}
+  - {name: thumb_metacarpal_side, segment: thumb_metacarpal, offset: [0.02, 0.011, 0.004]}
   - {name: thumb_metacarpal, segment: thumb_metacarpal, offset: [0.0244, 0.0, 0.012]}
   - {name: thumb_proximal, segment: thumb_proximal, offset: [0.0166, 0.0, 0.009], sta_joint: thumb_mcp_flex}
   - {name: thumb_nail, segment: thumb_distal, offset: [0.0144, 0.0, 0.007]}
