@@ -16,7 +16,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 import graspflow
 from graspflow.config.loading import GraspflowConfig, load_config
 from graspflow.errors import GraspflowError
-from graspflow.io.artifacts import Provenance, Table, ensure_writable, write_figure, write_tables
+from graspflow.io.artifacts import Provenance, Table, ensure_writable, write_figure, write_tables, write_text
 from graspflow.io.hashing import sha256_file
 from graspflow.pipeline.staleness import why_stale
 
@@ -29,6 +29,7 @@ class StageOutput:
     tables: dict[str, Table]
     summary: list[str] = field(default_factory=list)
     figures: dict[str, object] = field(default_factory=dict)  # file stem -> matplotlib figure
+    files: dict[str, str] = field(default_factory=dict)  # path relative to the stage folder -> text
 
 
 @dataclass(frozen=True)
@@ -100,6 +101,8 @@ def execute(spec: StageSpec, config: GraspflowConfig, *, force: bool, quiet: boo
     written = write_tables(stage_dir, output.tables, provenance)
     for stem, figure in output.figures.items():
         write_figure(figure, stage_dir / "figures" / f"{stem}.png")
+    for relative, text in output.files.items():
+        write_text(stage_dir / relative, text)
     if not quiet:
         for line in output.summary:
             console.print(f"  {line}")

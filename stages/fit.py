@@ -6,6 +6,7 @@ from graspflow.errors import ArtifactError
 from graspflow.fit.figures import angle_traces, residual_per_marker
 from graspflow.fit.run import fit_markers
 from graspflow.fit.static import fit_keypoints
+from graspflow.hand.mjcf import to_mjcf
 from graspflow.io.artifacts import artifact_path, read_table
 from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
 
@@ -28,7 +29,7 @@ def run(ctx: StageContext) -> StageOutput:
             f"{paths['trials'].parent}: no markers or keypoints to fit",
             hint="the fit stage needs marker or ContactPose sources in ingest",
         )
-    tables, summary, figures = {}, [], {}
+    tables, summary, figures, files = {}, [], {}, {}
     if "markers" in paths:
         trials = read_table(paths["trials"])
         result = fit_markers(
@@ -38,11 +39,17 @@ def run(ctx: StageContext) -> StageOutput:
         summary += result.summary
         figures["residual_per_marker"] = residual_per_marker(result.tables["residuals"].frame)
         figures["angle_traces"] = angle_traces(result.tables["joint_angles"].frame, TRACE_JOINTS)
+        files.update(
+            {
+                f"models/{subject}.xml": to_mjcf(model, name=f"hand_{subject}")
+                for subject, model in result.models.items()
+            }
+        )
     if "keypoints" in paths:
         result = fit_keypoints(read_table(paths["keypoints"]))
         tables.update(result.tables)
         summary += result.summary
-    return StageOutput(tables, summary, figures)
+    return StageOutput(tables, summary, figures, files)
 
 
 STAGE = StageSpec(name="fit", code_version="3", input_files=_inputs, run=run)

@@ -183,6 +183,11 @@ def test_lab_fit_accuracy_and_outputs(lab_fits):
     assert (angles[[f"{j}_sd" for j in GABICCINI26]].to_numpy() > 0).all()
     calibration = fitted["calibration"]
     assert calibration.loc[calibration["parameter"] == "residual_rms", "value"].iloc[0] < 0.0012
+    import mujoco
+
+    root = lab_fits["root"] / "run" / "fit"
+    assert mujoco.MjModel.from_xml_path(str(root / "models" / "S1.xml")).nq == 32  # the calibrated hand for MuJoCo
+    assert (root / "figures" / "residual_per_marker.png").stat().st_size > 5000
 
 
 def test_dask_executor_gives_the_joblib_result(lab_fits):
@@ -235,3 +240,79 @@ fit: {{}}
     # Keypoints carry 2 mm noise on bones of 2-5 cm: measured 8 deg RMS, 2.8 mm keypoint residual.
     assert np.sqrt(np.mean(errors**2)) < 10.0
     assert np.sqrt(np.mean(angles["residual_rms_m"] ** 2)) < 0.0035
+
+
+def _model_recording(model, n_frames, rate_hz, seed=0):
+    """Markers made by the model itself along a smooth movement, with 0.5 mm noise and 3 % gaps."""
+    rng = np.random.default_rng(seed)
+    lower, upper = limits_tree()
+    t = np.arange(n_frames)[:, None] / rate_hz
+    q = np.zeros((n_frames, 32))
+    q[:, 6:] = (lower[6:] + upper[6:]) / 2 + (upper[6:] - lower[6:]) / 4 * np.sin(
+        2 * np.pi * rng.uniform(0.3, 0.8, 26) * t + rng.uniform(0, 6, 26)
+    )
+    q[:, 2] = 0.1
+    points = model.points(q) + rng.normal(0, 0.0005, (n_frames, len(model.layout.points), 3))
+    points[rng.random(points.shape[:2]) < 0.03] = np.nan
+    return q, points
+
+
+def test_ekf_and_ukf_track_a_known_movement():
+    from graspflow.fit.tracking import FilterSettings, fit_trial
+    from graspflow.fit.ukf import fit_trial_ukf
+
+    layout, _ = load_layout("lab27")
+    model = HandModel.create(layout)
+    truth, points = _model_recording(model, 400, 480.0)
+    settings = FilterSettings(smoother=False)
+    ekf_fit = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), settings)
+    ukf_fit = fit_trial_ukf(model, points, 480.0, np.arange(32), np.zeros(32), settings)
+    for fit in (ekf_fit, ukf_fit):
+        error = np.rad2deg(fit.q[40:, 8:] - truth[40:, 8:])  # after the start-up transient
+        assert np.sqrt(np.mean(error**2)) < 2.0
+        assert np.sqrt(np.nanmean(fit.residual_m**2)) < 0.0009
+    assert np.rad2deg(np.abs(ekf_fit.q[40:] - ukf_fit.q[40:])[:, 6:]).max() < 3.0
+    smoothed = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), FilterSettings(smoother=True))
+    smooth_error = np.sqrt(np.mean(np.rad2deg(smoothed.q[40:, 8:] - truth[40:, 8:]) ** 2))
+    filter_error = np.sqrt(np.mean(np.rad2deg(ekf_fit.q[40:, 8:] - truth[40:, 8:]) ** 2))
+    assert smooth_error < filter_error  # the RTS smoother uses the future too
+
+
+def test_divergence_restarts_the_filter_from_a_static_fit():
+    from graspflow.fit.tracking import FilterSettings, fit_trial
+
+    layout, _ = load_layout("lab27")
+    model = HandModel.create(layout)
+    _, points = _model_recording(model, 300, 480.0, seed=4)
+    points[150:] += np.array([0.3, 0.0, 0.0])  # the whole hand jumps 30 cm: a re-zeroed capture system
+    fit = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), FilterSettings(smoother=False, gate=25.0))
+    assert fit.reinitialised_at and 150 <= fit.reinitialised_at[0] <= 165
+    assert np.sqrt(np.nanmean(fit.residual_m[200:] ** 2)) < 0.001  # back on track after the restart
+
+
+def test_mjcf_export_reproduces_the_kinematics():
+    import mujoco
+
+    from graspflow.hand.mjcf import to_mjcf
+    from graspflow.hand.model import TREE
+
+    layout, _ = load_layout("lab27")
+    model = HandModel.create(layout)
+    mj = mujoco.MjModel.from_xml_string(to_mjcf(model))
+    data = mujoco.MjData(mj)
+    assert mj.nq == 32 and mj.ngeom == 19  # forearm, palm, 2 metacarpals, 15 phalanges and thumb bones
+    rng = np.random.default_rng(5)
+    parent, kind, axis, fixed, *_ = model.arrays()
+    from graspflow.hand.kinematics import joint_frames
+
+    for _ in range(3):
+        q = _random_posture(rng)
+        for k, name in enumerate(TREE):
+            data.qpos[mj.jnt_qposadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q[k]
+        mujoco.mj_kinematics(mj, data)
+        rot, pos = np.empty((32, 3, 3)), np.empty((32, 3))
+        joint_frames(q, parent, kind, axis, fixed, rot, pos)
+        for k, name in enumerate(TREE):
+            b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, name)
+            np.testing.assert_allclose(data.xpos[b], pos[k], atol=1e-9)
+            np.testing.assert_allclose(data.xmat[b].reshape(3, 3), rot[k], atol=1e-9)

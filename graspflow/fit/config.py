@@ -20,6 +20,7 @@ class CalibrationSettings(StrictModel):
 
 
 class FilterConfig(StrictModel):
+    method: Literal["ekf", "ukf"] = Field("ekf", description="ukf: filterpy's UnscentedKalmanFilter, ~100x slower")
     marker_sd_mm: PositiveFloat = 1.5
     accel_sd_joint: PositiveFloat = Field(400.0, description="rad/s^2")
     accel_sd_position: PositiveFloat = Field(10.0, description="m/s^2")

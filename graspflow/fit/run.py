@@ -28,6 +28,7 @@ IDENTITY = ["subject", "session", "trial"]
 class FitResult:
     tables: dict[str, Table]
     summary: list[str]
+    models: dict[str, HandModel]  # calibrated model per subject
 
 
 def _layout_for(config: FitConfig, marker_names: list[str]) -> tuple[PointLayout, str]:
@@ -60,6 +61,7 @@ def _settings(config: FitConfig) -> FilterSettings:
         gate=f.gate,
         min_root_markers=f.min_root_markers,
         smoother=f.smoother,
+        method=f.method,
     )
 
 
@@ -69,6 +71,10 @@ def _positions(markers: pd.DataFrame, names: list[str]) -> np.ndarray:
 
 
 def _fit_one(model: HandModel, positions: np.ndarray, rate: float, free, q_locked, settings) -> TrialFit:
+    if settings.method == "ukf":
+        from graspflow.fit.ukf import fit_trial_ukf
+
+        return fit_trial_ukf(model, positions, rate, free, q_locked, settings)
     return fit_trial(model, positions, rate, free, q_locked, settings)
 
 
@@ -150,7 +156,8 @@ def fit_markers(
     if not jobs:
         raise InputError("no trials to fit (all are reference trials?)")
     fits = _map(config, jobs, progress)
-    return FitResult(_tables(layout, keys, fits, calibrations), summary + _fit_summary(fits))
+    models = {subject: cal.apply(HandModel.create(layout)) for subject, cal in calibrations.items()}
+    return FitResult(_tables(layout, keys, fits, calibrations), summary + _fit_summary(fits), models)
 
 
 def _fit_summary(fits: list[TrialFit]) -> list[str]:

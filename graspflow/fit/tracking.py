@@ -26,6 +26,7 @@ class FilterSettings:
     gate: float = 25.0  # normalised innovation squared per coordinate that counts as divergence
     min_root_markers: int = 3
     smoother: bool = True
+    method: str = "ekf"
 
 
 @dataclass

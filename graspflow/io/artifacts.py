@@ -239,3 +239,16 @@ def write_figure(figure, path: str | Path, dpi: int = 110) -> Path:
         temporary.unlink(missing_ok=True)
         plt.close(figure)
     return path
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write a text file (e.g. an MJCF model) atomically."""
+    path = Path(path)
+    ensure_writable(path.parent)
+    temporary = path.parent / f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}"
+    try:
+        temporary.write_text(text)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+    return path
