@@ -81,3 +81,39 @@ def fit_ekf_throughput() -> list[Figure]:
             notes="gabiccini26 + 6 pose DoF, 25 markers, 480 Hz, one core, no smoother",
         )
     ]
+
+
+@benchmark
+def fit_lab_mocap() -> list[Figure]:
+    """The whole default virtual-lab mocap (2 subjects x 2 sessions x 57 grasps at 480 Hz) through grasp-fit."""
+    from pathlib import Path
+
+    from graspflow.config.loading import load_config
+    from graspflow.fit.run import fit_markers
+    from graspflow.ingest.build import ingest
+    from graspflow.lab.build import generate_lab, lab_is_current
+
+    config = load_config(Path(__file__).resolve().parents[1] / "configs" / "default.yaml")
+    if lab_is_current(config.lab, config.seed) is not None:
+        generate_lab(config.lab, config.seed)
+    sources = [s for s in config.ingest.sources if s.kind == "c3d"]
+    tables = ingest(config.ingest.model_copy(update={"sources": sources})).tables
+    markers, trials = tables["markers"].frame, tables["trials"].frame
+    start = time.perf_counter()
+    result = fit_markers(markers, trials, config.fit, config.seed)
+    seconds = time.perf_counter() - start
+    frames = len(result.tables["joint_angles"].frame)
+    # Baseline: filterpy's EKF at its measured single-core rate over the same frames (no calibration).
+    filterpy_fps = next(f for f in fit_ekf_throughput() if f.name == "fit_ekf_frames_per_s").baseline_value
+    return [
+        figure(
+            "fit_lab_mocap_seconds",
+            seconds,
+            "s",
+            higher_is_better=False,
+            baseline="filterpy EKF at its measured rate over the same frames, one core, filter only",
+            baseline_value=frames / filterpy_fps,
+            notes=f"{frames} frames, calibration of 2 subjects included, {config.fit.executor.kind} "
+            f"with {getattr(config.fit.executor, 'workers', '?')} workers",
+        )
+    ]

@@ -206,19 +206,35 @@ def calibrate(
     lower = np.r_[np.full(n_global, -np.inf), np.tile(lower_q[free], n_frames)]
     upper = np.r_[np.full(n_global, np.inf), np.tile(upper_q[free], n_frames)]
     x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
-    result = least_squares(
-        residuals,
-        x0,
-        jac=jacobian,
-        bounds=(lower, upper),
-        loss="soft_l1",
-        f_scale=3.0,
-        method="trf",
-        tr_solver="lsmr",
-        max_nfev=max_nfev,
-        x_scale="jac",
-    )
-    geometry, offsets, sta, q = unpack(result.x)
+
+    def solve(x_start):
+        return least_squares(
+            residuals,
+            x_start,
+            jac=jacobian,
+            bounds=(lower, upper),
+            loss="soft_l1",
+            f_scale=3.0,
+            method="trf",
+            tr_solver="lsmr",
+            max_nfev=max_nfev,
+            x_scale="jac",
+        ).x
+
+    x = solve(x0)
+    # Second pass: a frame whose start posture sent it into a wrong basin (a thumb folded the other
+    # way) keeps a large misfit that the robust loss merely tolerates. Restart those frames from a
+    # static fit with the calibrated model and solve again.
+    geometry, offsets, sta, q = unpack(x)
+    fitted = HandModel(geometry, model.layout, offsets, sta)
+    frame_rms = np.sqrt(np.nanmean(np.sum((fitted.points(q) - data) ** 2, axis=2), axis=1))
+    stuck = np.flatnonzero((frame_rms > 3.0 * np.median(frame_rms)) & ~is_reference)
+    if len(stuck):
+        for f in stuck:
+            q[f] = initial_posture(fitted, data[f], free, rest)[0]
+        x = np.clip(np.r_[x[:n_global], q[:, free].ravel()], lower + 1e-9, upper - 1e-9)
+        x = solve(x)
+    geometry, offsets, sta, q = unpack(x)
     fitted = HandModel(geometry, model.layout, offsets, sta)
     errors = np.linalg.norm(fitted.points(q) - data, axis=2)
     per_marker = np.sqrt(np.nanmean(errors**2, axis=0))

@@ -12,7 +12,7 @@ from graspflow.config.types import StrictModel
 class CalibrationSettings(StrictModel):
     frames: int = Field(60, ge=5, description="calibration frames per subject, spread over the range of motion")
     soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
-    max_nfev: PositiveInt = 60
+    max_nfev: PositiveInt = 150
     offset_prior_mm: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
         (5.0, 1.5, 1.5), description="prior sd of marker offsets along / across / above the bone"
     )

@@ -110,7 +110,7 @@ def fit_markers(
     rng = np.random.default_rng(seed)
     calibrations: dict[str, Calibration] = {}
     summary = []
-    jobs, keys = [], []
+    jobs, keys, fits = [], [], []
     for subject, subject_markers in markers.groupby("subject", sort=False):
         base = HandModel.create(layout)
         positions = _positions(subject_markers, list(layout.points))
@@ -152,10 +152,13 @@ def fit_markers(
             rate = float(trial_rows.loc[(subject, session, trial), "rate_hz"])
             index = np.flatnonzero(subject_markers.index.isin(rows.index))
             jobs.append((model, positions[index], rate, free, q_locked, settings))
-            keys.append((subject, session, trial, rows))
-    if not jobs:
+            # Keep only what the tables need: a group's full rows would copy every marker column.
+            keys.append((subject, session, trial, rows[["frame", "time_s"]].copy()))
+        # One subject at a time, so only its trials' marker arrays are held at once.
+        fits += _map(config, jobs, progress)
+        jobs = []
+    if not fits:
         raise InputError("no trials to fit (all are reference trials?)")
-    fits = _map(config, jobs, progress)
     models = {subject: cal.apply(HandModel.create(layout)) for subject, cal in calibrations.items()}
     return FitResult(_tables(layout, keys, fits, calibrations), summary + _fit_summary(fits), models)
 

@@ -123,11 +123,10 @@ def fit_trial(
         xs, var = x_filt, np.diagonal(P_filt, axis1=1, axis2=2)
     q = np.tile(q_full, (T, 1))
     q[:, free] = xs[:, :n]
-    q_sd = np.zeros_like(q)
+    q_sd = np.zeros(q.shape, dtype=np.float32)  # uncertainties need no double precision
     q_sd[:, free] = np.sqrt(np.maximum(var[:, :n], 0.0))
-    model_points = model.points(q)
-    residual = np.linalg.norm(model_points - positions, axis=2)
-    return TrialFit(q, q_sd, residual, nis, flags.astype(bool), reinit)
+    residual = np.linalg.norm(model.points(q) - positions, axis=2).astype(np.float32)
+    return TrialFit(q, q_sd, residual, nis.astype(np.float32), flags.astype(bool), reinit)
 
 
 def _initial_state(model, positions, start, free, q_full, settings):
