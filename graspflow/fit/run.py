@@ -191,6 +191,7 @@ def _tables(layout, keys, fits, calibrations) -> dict[str, Table]:
                 **{j: fit.q[:, k] for j, k in zip(GABICCINI26, joints, strict=True)},
                 **{f"{j}_sd": fit.q_sd[:, k] for j, k in zip(GABICCINI26, joints, strict=True)},
                 "pose_unobserved": fit.pose_unobserved,
+                "restarted": np.isin(np.arange(len(fit.q)), fit.reinitialised_at),
                 "nis": fit.nis,
             }
         )
@@ -218,6 +219,7 @@ def _tables(layout, keys, fits, calibrations) -> dict[str, Table]:
     angle_columns |= {
         "nis": Column("", "normalised innovation squared per coordinate (about 1 when consistent)"),
         "pose_unobserved": Column("", "too few rigid palm markers: pose from the motion model only"),
+        "restarted": Column("", "the filter diverged (innovation gate) and restarted from a static fit here"),
     }
     residual_columns = {m: Column("m", "distance between measured and model marker") for m in layout.points}
     return {
