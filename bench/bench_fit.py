@@ -49,14 +49,7 @@ def fit_ekf_throughput() -> list[Figure]:
     ekf.x = np.zeros(2 * n)
     ekf.P = np.eye(2 * n) * 0.01
     ekf.F = np.block([[np.eye(n), dt * np.eye(n)], [np.zeros((n, n)), np.eye(n)]])
-    q = np.diag(
-        np.r_[
-            np.full(3, settings.accel_sd_position),
-            np.full(3, settings.accel_sd_orientation),
-            np.full(26, settings.accel_sd_joint),
-        ]
-        ** 2
-    )
+    q = np.diag(settings.accel_variance(np.arange(n)))
     ekf.Q = np.block([[q * dt**4 / 4, q * dt**3 / 2], [q * dt**3 / 2, q * dt**2]])
     start = time.perf_counter()
     for k in range(frames):

@@ -28,6 +28,14 @@ class FilterSettings:
     smoother: bool = True
     method: str = "ekf"
 
+    def accel_variance(self, free: np.ndarray) -> np.ndarray:
+        """White-acceleration variance per free state coordinate: palm position, orientation, joints."""
+        sd = [
+            self.accel_sd_position if j < 3 else self.accel_sd_orientation if j < 6 else self.accel_sd_joint
+            for j in free
+        ]
+        return np.array(sd) ** 2
+
 
 @dataclass
 class TrialFit:
@@ -58,19 +66,7 @@ def fit_trial(
     Z = np.nan_to_num(positions)
     lower, upper = limits_tree()
     lower, upper = lower[free], upper[free]
-    accel = (
-        np.array(
-            [
-                settings.accel_sd_position
-                if j < 3
-                else settings.accel_sd_orientation
-                if j < 6
-                else settings.accel_sd_joint
-                for j in free
-            ]
-        )
-        ** 2
-    )
+    accel = settings.accel_variance(free)
     rigid = np.array(model.layout.rigid_root)
     store = settings.smoother
     x_filt = np.empty((T, 2 * n))

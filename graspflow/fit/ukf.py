@@ -44,19 +44,7 @@ def fit_trial_ukf(
     points = MerweScaledSigmaPoints(2 * n, alpha=1e-3, beta=2.0, kappa=0.0)
     ukf = UnscentedKalmanFilter(dim_x=2 * n, dim_z=3 * n_points, dt=dt, hx=hx, fx=fx, points=points)
     ukf.x, ukf.P = _initial_state(model, positions, 0, free, q_full, settings)
-    accel = (
-        np.array(
-            [
-                settings.accel_sd_position
-                if j < 3
-                else settings.accel_sd_orientation
-                if j < 6
-                else settings.accel_sd_joint
-                for j in free
-            ]
-        )
-        ** 2
-    )
+    accel = settings.accel_variance(free)
     q = np.diag(accel)
     ukf.Q = np.block([[q * dt**4 / 4, q * dt**3 / 2], [q * dt**3 / 2, q * dt**2]])
     states = np.empty((T, 2 * n))
