@@ -138,9 +138,9 @@ fit:
     assert angles["nis"].median() < 2.0  # no divergence: innovations stay consistent with the noise model
     residuals = read_table(out / "residuals.parquet")
     rms_mm = {m: float(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) * 1000) for m in markers}
-    # Measured 1.9-6.7 mm per marker (the target is 3 mm on the finger markers; not met for
-    # the thumb, ring and little tips yet).
-    assert max(rms_mm.values()) < 8.0 and np.mean(list(rms_mm.values())) < 4.0
+    # Measured 0.8-4.4 mm per marker, 2.1 mm overall (the target is 3 mm on the finger markers;
+    # the little and thumb tips are above it).
+    assert max(rms_mm.values()) < 5.5 and np.mean(list(rms_mm.values())) < 2.5
     keypoints = read_table(out / "keypoint_angles.parquet")
     assert len(keypoints) == 5
     assert (keypoints["residual_rms_m"] < 0.005).all()  # <= 5 mm per ContactPose hand
