@@ -52,7 +52,7 @@ def run(ctx: StageContext) -> StageOutput:
     return StageOutput(tables, summary, figures, files)
 
 
-STAGE = StageSpec(name="fit", code_version="5", input_files=_inputs, run=run)
+STAGE = StageSpec(name="fit", code_version="6", input_files=_inputs, run=run)
 
 HELP = (
     "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "

@@ -83,7 +83,7 @@ def test_ekf_step_equals_filterpy(model):
 def test_calibration_recovers_a_known_hand(model):
     """Data made by the fitter's own model with other bones and offsets: calibration finds them."""
     rng = np.random.default_rng(3)
-    true_geometry = HandGeometry.from_vector(HandGeometry.nominal(0.20).to_vector() * rng.uniform(0.97, 1.03, 39))
+    true_geometry = HandGeometry.from_vector(HandGeometry.nominal(0.20).to_vector() * rng.uniform(0.97, 1.03, 49))
     layout = model.layout
     truth = HandModel(
         true_geometry, layout, layout.offsets + rng.normal(0, 0.0015, layout.offsets.shape), np.zeros_like(model.sta)

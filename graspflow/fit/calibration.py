@@ -19,7 +19,7 @@ from scipy.sparse import coo_matrix
 
 from graspflow.fit.ik import initial_posture, kabsch
 from graspflow.hand import kinematics as kin
-from graspflow.hand.model import LENGTH_SEGMENTS, HandGeometry, HandModel, limits_tree
+from graspflow.hand.model import HandGeometry, HandModel, limits_tree
 
 
 @dataclass
@@ -106,13 +106,7 @@ def calibrate(
     observed = np.nan_to_num(data)
     q_all = start.copy()
     lower_q, upper_q = limits_tree()
-    # Prior sd of the geometry: bone lengths relative to nominal, digit bases in metres, and the thumb
-    # base orientation (a rotation vector, the last 3 entries) in radians.
-    length_scale = np.r_[
-        np.abs(geometry0[: len(LENGTH_SEGMENTS)]) * length_prior,
-        np.full(n_geo - len(LENGTH_SEGMENTS) - 3, 0.006),
-        np.full(3, 0.2),
-    ]
+    length_scale = model.geometry.prior_sd(length_prior)
 
     def unpack(x):
         geometry = HandGeometry.from_vector(x[:n_geo])

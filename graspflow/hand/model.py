@@ -84,6 +84,9 @@ class HandGeometry:
     cmc: dict[str, np.ndarray]  # ring, little, thumb: CMC centre in the palm frame
     metacarpal: dict[str, np.ndarray]  # ring, little: MCP centre in the metacarpal frame
     thumb_base: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rotation vector on the nominal base
+    # Small tilts (2 per joint, radians) of the thumb's joint axes away from their nominal directions:
+    # the thumb's axes are the least standard of the hand and a fixed axis costs degrees there.
+    axis_tilts: np.ndarray = field(default_factory=lambda: np.zeros((len(TILTED_JOINTS), 2)))
 
     @classmethod
     def nominal(cls, hand_length_m: float = 0.185) -> HandGeometry:
@@ -108,8 +111,19 @@ class HandGeometry:
                 *(self.cmc[d] for d in ("ring", "little", "thumb")),
                 *(self.metacarpal[d] for d in ("ring", "little")),
                 self.thumb_base,
+                self.axis_tilts.ravel(),
             ]
         )
+
+    def prior_sd(self, length_fraction: float) -> np.ndarray:
+        """Prior standard deviation of each entry of :meth:`to_vector` for calibration."""
+        n_positions = 3 * 7
+        return np.r_[
+            np.abs(self.to_vector()[: len(LENGTH_SEGMENTS)]) * length_fraction,
+            np.full(n_positions, 0.006),  # digit bases, metres
+            np.full(3, 0.2),  # thumb base orientation, radians
+            np.full(2 * len(TILTED_JOINTS), np.deg2rad(4.0)),  # axis tilts
+        ]
 
     @classmethod
     def from_vector(cls, v: np.ndarray) -> HandGeometry:
@@ -120,7 +134,22 @@ class HandGeometry:
         mcp = {d: take() for d in ("index", "middle")}
         cmc = {d: take() for d in ("ring", "little", "thumb")}
         metacarpal = {d: take() for d in ("ring", "little")}
-        return cls(lengths, mcp, cmc, metacarpal, take())
+        thumb_base = take()
+        tilts = v[n + 3 * 8 :].reshape(len(TILTED_JOINTS), 2).copy()
+        return cls(lengths, mcp, cmc, metacarpal, thumb_base, tilts)
+
+
+TILTED_JOINTS = ("thumb_cmc_flex", "thumb_cmc_abd", "thumb_cmc_rot", "thumb_mcp_abd", "thumb_mcp_flex")
+
+
+def _tilt(axis: np.ndarray, tilt: np.ndarray) -> np.ndarray:
+    """``axis`` turned by the two small angles of ``tilt`` towards two directions orthogonal to it."""
+    helper = _EX if abs(axis[0]) < 0.9 else _EY
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    w = np.cross(axis, u)
+    tilted = axis + tilt[0] * u + tilt[1] * w
+    return tilted / np.linalg.norm(tilted)
 
 
 def _rotvec(v: np.ndarray) -> np.ndarray:
@@ -217,6 +246,8 @@ class HandModel:
             link(f"{d}_mcp_flex", f"{d}_mcp_abd", _EY)
             link(f"{d}_pip_flex", f"{d}_mcp_flex", _EY, (g.lengths[f"{d}_proximal"], 0, 0))
             link(f"{d}_dip_flex", f"{d}_pip_flex", _EY, (g.lengths[f"{d}_middle"], 0, 0))
+        for joint, tilt in zip(TILTED_JOINTS, g.axis_tilts, strict=True):
+            axis[index[joint]] = _tilt(axis[index[joint]], tilt)
         seg = np.array([index[SEGMENT_JOINT[s]] for s in self.layout.segments], dtype=np.int64)
         sta_joint = np.array([index[j] if j else -1 for j in self.layout.sta_joints], dtype=np.int64)
         ancestors = kin.ancestor_mask(parent, seg)
