@@ -46,13 +46,14 @@ def run(ctx: StageContext) -> StageOutput:
             }
         )
     if "keypoints" in paths:
-        result = fit_keypoints(read_table(paths["keypoints"]))
+        executor = ctx.config.fit.executor
+        result = fit_keypoints(read_table(paths["keypoints"]), workers=getattr(executor, "workers", 1))
         tables.update(result.tables)
         summary += result.summary
     return StageOutput(tables, summary, figures, files)
 
 
-STAGE = StageSpec(name="fit", code_version="6", input_files=_inputs, run=run)
+STAGE = StageSpec(name="fit", code_version="7", input_files=_inputs, run=run)
 
 HELP = (
     "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "

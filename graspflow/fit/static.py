@@ -65,55 +65,72 @@ def _hand_points(keypoints: pd.DataFrame) -> np.ndarray:
     return points
 
 
-def fit_keypoints(keypoints: pd.DataFrame, *, frames_per_participant: int = 30, max_nfev: int = 40) -> StaticFit:
-    """Angles of every valid hand in ``keypoints`` (the ingest table), participant by participant."""
+_ALL_FREE = np.array([k for k, n in enumerate(TREE) if n not in ("wrist_flex", "wrist_dev")])
+_LOCKED_FREE = np.array([k for k, n in enumerate(TREE) if n not in CONTACTPOSE23_LOCKED])
+_ROT = TREE.index("thumb_cmc_rot")
+
+
+def _calibrate_participant(points: np.ndarray, frames: int, max_nfev: int) -> tuple[HandModel, np.ndarray]:
+    """Bones of one participant from their hands, and a first posture per hand (thumb rotation free)."""
+    geometry = HandGeometry.nominal()
+    start = HandModel.create(keypoint_layout(geometry), geometry)
+    chosen = np.arange(len(points))[:: max(1, len(points) // frames)][:frames]
+    calibration = calibrate(
+        start,
+        points,
+        chosen,
+        _ALL_FREE,
+        np.zeros(len(TREE)),
+        with_sta=False,
+        marker_sd=0.003,
+        offset_prior_m=(0.005, 0.0002, 0.0002),
+        max_nfev=max_nfev,
+    )
+    model = calibration.apply(start)
+    return model, np.array([initial_posture(model, p, _ALL_FREE, np.zeros(len(TREE)))[0] for p in points])
+
+
+def _final_postures(model: HandModel, points: np.ndarray, first: np.ndarray, rotation: float):
+    """Postures with the thumb rotation held at ``rotation``, and each keypoint's residual."""
+    postures, errors = [], []
+    for p, start in zip(points, first, strict=True):
+        q0 = start.copy()
+        q0[_ROT] = rotation
+        q, _ = initial_posture(model, p, _LOCKED_FREE, q0)
+        postures.append(q)
+        errors.append(np.linalg.norm(model.points(q)[0] - p, axis=1))
+    return np.array(postures), np.array(errors)
+
+
+def fit_keypoints(
+    keypoints: pd.DataFrame, *, frames_per_participant: int = 30, max_nfev: int = 40, workers: int = 1
+) -> StaticFit:
+    """Angles of every valid hand in ``keypoints`` (the ingest table); participants in parallel."""
+    from joblib import Parallel, delayed
+
     points = _hand_points(keypoints)
-    all_free = np.array([k for k, n in enumerate(TREE) if n not in ("wrist_flex", "wrist_dev")])
-    locked_free = np.array([k for k, n in enumerate(TREE) if n not in CONTACTPOSE23_LOCKED])
-    rot = TREE.index("thumb_cmc_rot")
-    models: dict[str, HandModel] = {}
-    first_pass: dict[str, np.ndarray] = {}
-    for subject, rows in keypoints.groupby("subject", sort=False):
-        index = np.flatnonzero(keypoints.index.isin(rows.index))
-        geometry = HandGeometry.nominal()
-        start = HandModel.create(keypoint_layout(geometry), geometry)
-        chosen = index[:: max(1, len(index) // frames_per_participant)][:frames_per_participant]
-        calibration = calibrate(
-            start,
-            points,
-            chosen,
-            all_free,
-            np.zeros(len(TREE)),
-            with_sta=False,
-            marker_sd=0.003,
-            offset_prior_m=(0.005, 0.0002, 0.0002),
-            max_nfev=max_nfev,
-        )
-        models[subject] = calibration.apply(start)
-        first_pass[subject] = np.array(
-            [initial_posture(models[subject], points[i], all_free, np.zeros(len(TREE)))[0] for i in index]
-        )
-    mean_rotation = float(np.mean(np.concatenate([q[:, rot] for q in first_pass.values()])))
+    groups = [np.flatnonzero(keypoints.index.isin(rows.index)) for _, rows in keypoints.groupby("subject", sort=False)]
+    run = Parallel(n_jobs=workers)
+    first = run(delayed(_calibrate_participant)(points[g], frames_per_participant, max_nfev) for g in groups)
+    mean_rotation = float(np.mean(np.concatenate([q[:, _ROT] for _, q in first])))
+    final = run(
+        delayed(_final_postures)(model, points[g], q, mean_rotation)
+        for (model, q), g in zip(first, groups, strict=True)
+    )
     angle_rows, residual_rows = [], []
     joints = tree_index(CONTACTPOSE23)
-    for subject, rows in keypoints.groupby("subject", sort=False):
-        index = np.flatnonzero(keypoints.index.isin(rows.index))
-        model = models[subject]
-        for i, start in zip(index, first_pass[subject], strict=True):
-            q0 = start.copy()
-            q0[rot] = mean_rotation
-            q, _ = initial_posture(model, points[i], locked_free, q0)
-            errors = np.linalg.norm(model.points(q)[0] - points[i], axis=1)
+    for g, (postures, errors) in zip(groups, final, strict=True):
+        for i, q, e in zip(g, postures, errors, strict=True):
             ids = keypoints.iloc[i][["subject", "session", "trial", "frame", "hand"]].to_dict()
             angle_rows.append(
                 {
                     **ids,
                     **{j: q[k] for j, k in zip(CONTACTPOSE23, joints, strict=True)},
                     "thumb_cmc_rot": mean_rotation,
-                    "residual_rms_m": float(np.sqrt(np.mean(errors**2))),
+                    "residual_rms_m": float(np.sqrt(np.mean(e**2))),
                 }
             )
-            residual_rows.append({**ids, **dict(zip(OPENPOSE21, errors, strict=True))})
+            residual_rows.append({**ids, **dict(zip(OPENPOSE21, e, strict=True))})
     angles = pd.DataFrame(angle_rows)
     residuals = pd.DataFrame(residual_rows)
     columns = {j: Column("rad", "fitted joint angle (contactpose23)") for j in CONTACTPOSE23}
