@@ -81,3 +81,22 @@ def write_qualisys_tsv(
 def write_yaml(path: Path, text: str) -> Path:
     path.write_text(text)
     return path
+
+
+def lab_mocap_fit_config(root: Path, *, run_dir: Path, objects: int, seed: int, fit: str) -> str:
+    """A config that generates one lab mocap session, ingests it and fits it with the ``fit`` section (YAML)."""
+    return f"""
+run_dir: {run_dir}
+seed: {seed}
+lab:
+  out_dir: {root}/data
+  mocap: {{subjects: 1, sessions: 1, objects: {objects}}}
+  contactpose: null
+  icub: null
+  cups: null
+ingest:
+  sources:
+    - {{kind: c3d, path: {root}/data/mocap/S1_session1.c3d, subject: S1,
+       segmentation: {{kind: table, path: {root}/data/mocap/S1_session1_trials.csv}}}}
+fit: {fit}
+"""

@@ -14,6 +14,7 @@ from graspflow.hand.model import LENGTH_SEGMENTS, HandGeometry, HandModel, limit
 from graspflow.io.artifacts import read_table
 from graspflow.io.layouts import load_layout
 from stages.main import app
+from tests.conftest import lab_mocap_fit_config
 
 
 @pytest.fixture(scope="module")
@@ -124,30 +125,15 @@ def test_unknown_segment_in_a_layout_is_a_config_error(tmp_path, runner):
     )
 
 
-LAB_FIT = """
-run_dir: {root}/run
-seed: 1
-lab:
-  out_dir: {root}/data
-  mocap: {{subjects: 1, sessions: 1, objects: 4}}
-  contactpose: null
-  icub: null
-  cups: null
-ingest:
-  sources:
-    - {{kind: c3d, path: {root}/data/mocap/S1_session1.c3d, subject: S1,
-       segmentation: {{kind: table, path: {root}/data/mocap/S1_session1_trials.csv}}}}
-fit:
-  calibration: {{frames: 30}}
-  executor: {executor}
-"""
-
-
 def _fit_lab(root, executor: str) -> dict:
     from typer.testing import CliRunner
 
     config = root / "fit.yaml"
-    config.write_text(LAB_FIT.format(root=root, executor=executor))
+    config.write_text(
+        lab_mocap_fit_config(
+            root, run_dir=root / "run", objects=4, seed=1, fit=f"{{calibration: {{frames: 30}}, executor: {executor}}}"
+        )
+    )
     result = CliRunner().invoke(app, ["run", str(config), "-q"])
     assert result.exit_code == 0, result.output
     names = ("joint_angles", "residuals", "calibration")

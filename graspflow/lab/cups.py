@@ -17,7 +17,7 @@ import pandas as pd
 
 from graspflow.lab.anatomy import forward_kinematics, keypoints_openpose21, rotation_matrices, sample_hand
 from graspflow.lab.config import CupsLab
-from graspflow.lab.grasp_types import grasp_type
+from graspflow.lab.grasp_types import APERTURE_UNIT_M, grasp_type, mid_size_m
 from graspflow.lab.skin import lab_marker_layout, marker_positions, sample_skin
 
 CUP_GRASPS = ("handle", "above", "side")
@@ -232,8 +232,6 @@ def simulate_cups(cfg: CupsLab, rng: np.random.Generator) -> tuple[pd.DataFrame,
                 "above": 2 * cup.top_radius_m,
                 "side": 2 * cup.radius_at(cup.height_m / 2),
             }[kind]
-            from graspflow.lab.grasp_types import APERTURE_UNIT_M, mid_size_m
-
             coords = np.r_[(size - mid_size_m(family.name)) / APERTURE_UNIT_M, rng.uniform(-1, 1, family.dimension - 1)]
             coords[0] += rng.normal(0.0, 0.1)
             posture = family.posture(coords)
