@@ -25,3 +25,7 @@ fit:
   reference_label: reference_flat
   calibration: {frames: 60}
   executor: {kind: joblib, workers: 2}
+taxonomy:
+  frames_per_movement: 20
+  window: closing
+  truth: lab        # score the eigenspaces against the lab's grasp types and family dimensions

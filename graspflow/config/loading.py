@@ -15,6 +15,7 @@ from graspflow.fit.config import FitConfig
 from graspflow.ingest.config import SEGMENTATION_KINDS, SOURCE_KINDS, IngestConfig
 from graspflow.io.hashing import sha256_value
 from graspflow.lab.config import LabConfig
+from graspflow.taxonomy.config import TaxonomyConfig
 
 _UNION_TAGS = frozenset(SOURCE_KINDS) | frozenset(SEGMENTATION_KINDS) | {"joblib", "dask"}
 
@@ -27,6 +28,7 @@ class GraspflowConfig(StrictModel):
     lab: LabConfig | None = Field(None, description="the virtual lab that generates the default data")
     ingest: IngestConfig | None = None
     fit: FitConfig | None = None
+    taxonomy: TaxonomyConfig | None = None
 
     # Set by load_config, not by the YAML file.
     source_file: Path | None = Field(None, exclude=True)

@@ -1,0 +1,60 @@
+"""The ``taxonomy:`` config section (defaults: seed 000, Tables 2 and 3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, PositiveFloat, PositiveInt, ValidationInfo, field_validator
+
+from graspflow.config.types import StrictModel
+
+BUILT_IN_REFERENCES = Path(__file__).parent / "references"
+
+
+class EigenspaceSettings(StrictModel):
+    seed_scope: PositiveInt = Field(4, description="temporally adjacent postures per seed (3.1.1)")
+    sigma_scale: PositiveFloat = Field(0.75, description="sigma = scale * sqrt(||Cov(X)||) (Table 3)")
+    sigma_norm: Literal["mean_variance", "spectral", "frobenius"] = Field(
+        "mean_variance", description="the matrix norm in sigma (see docs/taxonomy.md)"
+    )
+    delta_threshold: PositiveFloat = Field(2.0, description="delta_th / sigma (Table 2)")
+    rho_upgrade: PositiveFloat = Field(1.2, description="rho_th2 / sigma (Table 2)")
+    rho_accept: PositiveFloat = Field(1.0, description="rho_th1 / sigma (Table 2)")
+    k3: PositiveFloat = Field(1.1, description="K3/K0 (Table 2)")
+    k2: PositiveFloat | None = Field(None, description="K2/K0; default 1 / joints per posture (1/24, Table 3)")
+    tol: float = Field(1e-3, ge=0.0, description="stop when at most tol * postures eigenspaces took a new posture")
+    max_cycles: PositiveInt = 200
+
+
+class TaxonomyConfig(StrictModel):
+    source: Literal["auto", "fit", "ingest"] = Field(
+        "auto", description="joint_angles of the fit stage, of ingest (glove data), or fit if it exists"
+    )
+    frames_per_movement: PositiveInt = Field(20, description="postures per grasp movement (seed 000, section 2)")
+    window: Literal["closing", "movement"] = Field(
+        "closing", description="closing: from the widest preshape to the hold; movement: from the onset"
+    )
+    exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
+    per_subject: bool = Field(True, description="one taxonomy per subject, as seed 000 does")
+    eigenspaces: EigenspaceSettings = EigenspaceSettings()
+    references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
+    pca_components: PositiveInt = Field(5, description="the PCA baseline of seed 000 Fig. 5")
+    truth: Literal["none", "lab"] = Field(
+        "none", description="lab: score against the virtual lab's grasp types and family dimensions"
+    )
+
+    @field_validator("references")
+    @classmethod
+    def _known_references(cls, value: str, info: ValidationInfo) -> str:
+        """A built-in set's name stays a name; a file is resolved against the config's folder."""
+        built_in = sorted(p.stem for p in BUILT_IN_REFERENCES.glob("*.yaml"))
+        if value in built_in:
+            return value
+        path = Path(value).expanduser()
+        base = (info.context or {}).get("base_dir")
+        if not path.is_absolute() and base is not None:
+            path = Path(base) / path
+        if not path.is_file():
+            raise ValueError(f"{value!r} is neither a built-in set {built_in} nor a file")
+        return str(path.resolve())

@@ -1,0 +1,589 @@
+"""Multiple Eigenspaces (Leonardis, Bischof and Maver 2002) as adapted to hand postures by seed 000, section 3.
+
+An eigenspace is a mean posture plus ``d`` orthonormal directions of largest variance of its member
+postures. The fit grows many small seeds (3.1.1), lets each grow independently (3.1.2.1), keeps every
+posture in at most the two eigenspaces that reconstruct it best (3.3.1), selects a subset of eigenspaces
+by minimum description length (3.1.2.2 with the savings of 3.3.2), and cycles until none grows; a final
+unification (3.3.3) drops the order-0 eigenspaces and gives each posture to one eigenspace at most.
+
+Units: every error (delta, rho) is compared with thresholds that are multiples of ``sigma``. In the MDL
+savings the error enters in the data's own units (radians for joint angles), as the paper applies the
+constants of its Table 2 to joint-angle data; with errors in units of sigma instead, an order-0 seed
+whose RMS error nears sigma would cost more than it saves (1.1 rho/sigma > 1) and be dropped before it
+could grow a direction, and no eigenspace of order >= 1 would survive (tried on the lab's postures).
+
+The steps are module-level functions (:func:`grow_once`, :func:`reduce_datapoints`,
+:func:`select_eigenspaces`, :func:`unify`) so that tests can pin each one; :class:`MultipleEigenspaces`
+strings them together behind scikit-learn's estimator contract.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.spatial import cKDTree
+from sklearn.base import BaseEstimator, ClusterMixin, TransformerMixin
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+# Eigenspaces whose candidates are searched together in one matrix product (bounds the memory used).
+_SCAN_CHUNK_COLUMNS = 256
+
+
+@dataclass
+class Eigenspace:
+    """One eigenspace while the algorithm runs: its members define mean, basis and error."""
+
+    members: np.ndarray  # sorted int indices into the data
+    dimension: int
+    mean: np.ndarray = field(default=None)  # (n_features,)
+    basis: np.ndarray = field(default=None)  # (dimension, n_features), orthonormal rows
+    rho: float = 0.0  # RMS reconstruction error of the members (Eq. 2)
+    growing: bool = True
+    held: np.ndarray = field(default=None)  # every posture it has ever held (for the stopping rule)
+    total: np.ndarray = field(default=None)  # sum of the members
+    scatter: np.ndarray = field(default=None)  # sum of the members' outer products
+
+    @property
+    def size(self) -> int:
+        return len(self.members)
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Table 2 and 3 of seed 000, in the data's units (sigma already applied)."""
+
+    sigma: float
+    delta: float  # delta_th: a datapoint may enter below this error
+    rho_upgrade: float  # rho_th2: below it the eigenspace is good as it is
+    rho_accept: float  # rho_th1: a dimension upgrade is accepted below it
+    k3: float  # K3/K0
+    k2: float  # K2/K0, cost of one coefficient
+    k1: float = 1.0  # K1/K0, cost of one eigendirection (= one posture, seed 000 after Eq. 4)
+
+
+SIGMA_NORMS = ("mean_variance", "spectral", "frobenius")
+
+
+def covariance_sigma(X: np.ndarray, scale: float = 0.75, norm: str = "mean_variance") -> float:
+    """sigma = scale * sqrt(||Cov(X)||) (Table 3 of seed 000), for a choice of matrix norm.
+
+    ``mean_variance`` (default): trace / n_features, the variance per element of a posture, the same
+    per-element view that sets K2/K0 = 1/24. ``spectral`` (the largest eigenvalue) and ``frobenius`` make
+    sigma about the spread of the whole data set along its first principal component: on the lab's
+    postures that is 49 deg, and every grasp type then falls into a handful of eigenspaces.
+    """
+    cov = np.atleast_2d(np.cov(X, rowvar=False))
+    if norm == "mean_variance":
+        value = np.trace(cov) / cov.shape[0]
+    elif norm == "spectral":
+        value = np.linalg.eigvalsh(cov)[-1]
+    elif norm == "frobenius":
+        value = np.linalg.norm(cov)
+    else:
+        raise ValueError(f"sigma_norm must be one of {SIGMA_NORMS}, got {norm!r}")
+    return scale * float(np.sqrt(value))
+
+
+def subspace_from_moments(
+    count: int, total: np.ndarray, scatter: np.ndarray, dimension: int, only_needed: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, top-``dimension`` basis and RMS error at every dimension from a set's sums.
+
+    ``total`` = sum of the points, ``scatter`` = sum of their outer products; growing an eigenspace then
+    only adds the new points' sums (no SVD of all members per step). rho(d)^2 is the variance left in
+    the directions after the first d (Eq. 2 with the projection error), for d = 0 .. min(count-1, D);
+    ``only_needed`` allows rho to stop at ``dimension`` (no eigendecomposition for an order-0 space).
+    """
+    mean = total / count
+    cov = scatter / count - np.outer(mean, mean)
+    if dimension == 0 and only_needed:  # an order-0 space is its mean; its error is the trace
+        return mean, np.empty((0, len(mean))), np.array([np.sqrt(max(np.trace(cov), 0.0))])
+    values, vectors = np.linalg.eigh(cov)
+    values, vectors = np.maximum(values[::-1], 0.0), vectors[:, ::-1]
+    rank = min(count - 1, len(mean))
+    tail = np.cumsum(values[::-1])[::-1]  # tail[d] = sum of eigenvalues from d on
+    rho_by_dimension = np.sqrt(np.r_[tail, 0.0][: rank + 1])
+    return mean, vectors[:, :dimension].T.copy(), rho_by_dimension
+
+
+def _rms_errors(count: int, total: np.ndarray, scatter: np.ndarray, upto: int) -> np.ndarray:
+    """rho(0..upto) from a set's sums; rho(0) needs only the trace (most steps are of order-0 seeds)."""
+    mean = total / count
+    cov = scatter / count - np.outer(mean, mean)
+    if upto == 0:
+        return np.array([np.sqrt(max(np.trace(cov), 0.0))])
+    values = np.maximum(np.linalg.eigvalsh(cov)[::-1], 0.0)
+    tail = np.r_[np.cumsum(values[::-1])[::-1], 0.0][: min(count - 1, len(mean)) + 1]
+    return np.sqrt(tail[: upto + 1])
+
+
+def fit_subspace(X: np.ndarray, members: np.ndarray, dimension: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, top-``dimension`` basis and the RMS error at every dimension of the members of X."""
+    points = X[members]
+    return subspace_from_moments(len(members), points.sum(axis=0), points.T @ points, dimension)
+
+
+def refit(space: Eigenspace, X: np.ndarray) -> Eigenspace:
+    """Recompute sums, mean, basis and rho from the members at the space's dimension."""
+    points = X[space.members]
+    space.total, space.scatter = points.sum(axis=0), points.T @ points
+    space.dimension = min(space.dimension, max(space.size - 1, 0), X.shape[1])
+    space.mean, space.basis, rho = subspace_from_moments(
+        space.size, space.total, space.scatter, space.dimension, only_needed=True
+    )
+    space.rho = float(rho[space.dimension])
+    return space
+
+
+def reconstruction_errors(X: np.ndarray, space: Eigenspace, rows: np.ndarray | None = None) -> np.ndarray:
+    """delta_ij of Eq. 1: distance of each posture to its projection onto the eigenspace."""
+    points = X if rows is None else X[rows]
+    centred = points - space.mean
+    squared = np.einsum("ij,ij->i", centred, centred)
+    if space.dimension:
+        coefficients = centred @ space.basis.T
+        squared = squared - np.einsum("ij,ij->i", coefficients, coefficients)
+    return np.sqrt(np.maximum(squared, 0.0))
+
+
+def errors_to_all(X: np.ndarray, spaces: list[Eigenspace], squared_norms: np.ndarray | None = None) -> np.ndarray:
+    """delta of every posture to every eigenspace, (n_samples, n_spaces), in blocks of matrix products.
+
+    ||x - m||^2 - ||B (x - m)||^2 = ||x||^2 - 2 x.m + ||m||^2 - sum_k (x.b_k - m.b_k)^2, for all the
+    eigenspaces of one dimension at once.
+    """
+    out = np.empty((X.shape[0], len(spaces)))
+    norms = np.einsum("ij,ij->i", X, X) if squared_norms is None else squared_norms
+    dims = np.array([s.dimension for s in spaces], dtype=np.int64)
+    for d in np.unique(dims):
+        columns = np.flatnonzero(dims == d)
+        step = max(1, _SCAN_CHUNK_COLUMNS // (d + 1))
+        for start in range(0, len(columns), step):
+            chunk = columns[start : start + step]
+            means = np.stack([spaces[k].mean for k in chunk])  # (m, D)
+            squared = norms[:, None] - 2.0 * (X @ means.T) + np.einsum("ij,ij->i", means, means)[None]
+            if d:
+                bases = np.stack([spaces[k].basis for k in chunk])  # (m, d, D)
+                shift = np.einsum("mkd,md->mk", bases, means)
+                coefficients = (X @ bases.reshape(-1, X.shape[1]).T).reshape(len(X), len(chunk), d) - shift[None]
+                squared -= np.einsum("nmk,nmk->nm", coefficients, coefficients)
+            out[:, chunk] = np.sqrt(np.maximum(squared, 0.0))
+    return out
+
+
+def make_seeds(groups: np.ndarray, scope: int) -> list[Eigenspace]:
+    """Seeds of dimension 0 from temporally adjacent postures (3.1.1): consecutive runs of ``scope``
+    datapoints inside each group (movement), in the order given; a group's remainder joins its last seed."""
+    seeds = []
+    boundaries = np.flatnonzero(np.r_[True, groups[1:] != groups[:-1], True])
+    for start, stop in itertools.pairwise(boundaries):
+        edges = list(range(start, stop, scope))
+        if len(edges) > 1 and stop - edges[-1] < scope:
+            edges.pop()
+        edges.append(stop)
+        for a, b in itertools.pairwise(edges):
+            seeds.append(Eigenspace(members=np.arange(a, b, dtype=np.int64), dimension=0))
+    return seeds
+
+
+def best_candidates(space: Eigenspace, delta: np.ndarray, limits: Thresholds) -> np.ndarray:
+    """The at most ``scope`` (= current size) non-members with the smallest delta, all under delta_th."""
+    admissible = delta < limits.delta
+    admissible[space.members] = False
+    candidates = np.flatnonzero(admissible)
+    if len(candidates) > space.size:
+        candidates = candidates[np.argpartition(delta[candidates], space.size - 1)[: space.size]]
+    return candidates
+
+
+def candidates_for(
+    spaces: list[Eigenspace], X: np.ndarray, norms: np.ndarray, tree: cKDTree, limits: Thresholds
+) -> list[np.ndarray]:
+    """:func:`best_candidates` of every space. For an order-0 space delta is the distance to its mean, so
+    its nearest non-members come from a k-d tree; spaces of order >= 1 scan all postures in matrix products."""
+    out: list[np.ndarray | None] = [None] * len(spaces)
+    flat = [k for k, s in enumerate(spaces) if s.dimension == 0]
+    marks = np.zeros(len(X) + 1, dtype=bool)  # scratch membership mask (index len(X) = "no neighbour")
+    batches: dict[int, list[int]] = {}
+    for k in flat:
+        asked = min(len(X), 1 << int(np.ceil(np.log2(3 * spaces[k].size))))
+        batches.setdefault(asked, []).append(k)
+    for asked, ks in batches.items():
+        distance, index = tree.query(np.stack([spaces[k].mean for k in ks]), k=asked, distance_upper_bound=limits.delta)
+        distance, index = distance.reshape(len(ks), -1), index.reshape(len(ks), -1)
+        for row, k in enumerate(ks):
+            space, d_row, i_row, ask = spaces[k], distance[row], index[row], asked
+            while True:  # widen the query until `size` non-members are found or the ball of delta_th is used up
+                marks[space.members] = True
+                fresh = np.isfinite(d_row) & ~marks[i_row]
+                marks[space.members] = False
+                if fresh.sum() >= space.size or not np.isfinite(d_row[-1]) or ask == len(X):
+                    out[k] = i_row[fresh][: space.size]
+                    break
+                ask = min(len(X), 2 * ask)
+                d_row, i_row = tree.query(space.mean, k=ask, distance_upper_bound=limits.delta)
+    tilted = [k for k, s in enumerate(spaces) if s.dimension > 0]
+    if tilted:
+        delta = errors_to_all(X, [spaces[k] for k in tilted], norms)
+        for column, k in enumerate(tilted):
+            out[k] = best_candidates(spaces[k], delta[:, column], limits)
+    return out
+
+
+def _sorted_contains(sorted_values: np.ndarray, queries: np.ndarray) -> np.ndarray:
+    """Which ``queries`` are in the sorted array ``sorted_values`` (binary search, no hashing)."""
+    if len(sorted_values) == 0:
+        return np.zeros(len(queries), dtype=bool)
+    where = np.minimum(np.searchsorted(sorted_values, queries), len(sorted_values) - 1)
+    return sorted_values[where] == queries
+
+
+def grow_once(space: Eigenspace, X: np.ndarray, candidates: np.ndarray, limits: Thresholds) -> str:
+    """One growing iteration of one eigenspace (3.1.2.1) with the datapoints chosen to enter it.
+
+    Returns what happened: ``"accepted"`` (grew at its dimension), ``"upgraded"`` (grew with dimension + 1),
+    ``"reverted"`` (the new datapoints were discarded and growing stopped) or ``"exhausted"`` (no datapoint
+    under delta_th: growing stopped). ``"accepted again"`` / ``"upgraded again"``: it grew, but only by
+    postures it had held before and lost in a datapoint reduction (the cycle's stopping rule ignores those).
+    """
+    if len(candidates) == 0:
+        space.growing = False
+        return "exhausted"
+    points = X[candidates]
+    count = space.size + len(candidates)
+    total, scatter = space.total + points.sum(axis=0), space.scatter + points.T @ points
+    d = space.dimension
+    rho = _rms_errors(count, total, scatter, upto=d)
+    if rho[d] < limits.rho_upgrade:
+        outcome = "accepted"
+    else:
+        rho = _rms_errors(count, total, scatter, upto=d + 1)
+        if len(rho) > d + 1 and rho[d + 1] < limits.rho_accept:
+            outcome, d = "upgraded", d + 1
+        else:
+            space.growing = False
+            return "reverted"
+    held = space.members if space.held is None else space.held
+    space.members = np.sort(np.concatenate([space.members, candidates]))  # candidates are non-members
+    space.total, space.scatter, space.dimension, space.rho = total, scatter, d, float(rho[d])
+    space.mean, space.basis, _ = subspace_from_moments(count, total, scatter, d, only_needed=True)
+    novel = candidates[~_sorted_contains(held, candidates)]
+    if novel.size:
+        space.held = np.sort(np.concatenate([held, novel]))
+        return outcome
+    return outcome + " again"
+
+
+def reduce_datapoints(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds, keep: int = 2) -> list[Eigenspace]:
+    """Datapoint reduction (3.3.1): each posture stays in the ``keep`` eigenspaces that reconstruct it best;
+    changed eigenspaces are refitted and lowered in dimension while rho stays under rho_th2."""
+    if not spaces:
+        return spaces
+    owner = np.concatenate([np.full(s.size, j) for j, s in enumerate(spaces)])
+    point = np.concatenate([s.members for s in spaces])
+    error = np.concatenate([reconstruction_errors(X, s, s.members) for s in spaces])
+    order = np.lexsort((error, point))
+    point_sorted = point[order]
+    first = np.r_[0, np.flatnonzero(point_sorted[1:] != point_sorted[:-1]) + 1]
+    rank = np.arange(len(order)) - np.repeat(first, np.diff(np.r_[first, len(order)]))
+    dropped = np.zeros(len(order), dtype=bool)
+    dropped[order[rank >= keep]] = True
+    # The entries are laid out space by space (members sorted), so each space's slice is contiguous.
+    bounds = np.r_[0, np.cumsum([s.size for s in spaces])]
+    out = []
+    for j, space in enumerate(spaces):
+        gone = dropped[bounds[j] : bounds[j + 1]]
+        if not gone.any():
+            out.append(space)
+            continue
+        space.members = space.members[~gone]
+        if space.size == 0:
+            continue
+        space.growing = True  # its candidates changed: let it try again in the next cycle
+        out.append(lower_dimension(space, X, limits))
+    return out
+
+
+def lower_dimension(space: Eigenspace, X: np.ndarray, limits: Thresholds) -> Eigenspace:
+    """Refit from the members at the lowest dimension whose error is still under rho_th2 (3.3.1)."""
+    refit(space, X)
+    if space.dimension == 0:
+        return space
+    rho = _rms_errors(space.size, space.total, space.scatter, upto=space.dimension)
+    d = min(space.dimension, len(rho) - 1)
+    while d > 0 and rho[d - 1] < limits.rho_upgrade:
+        d -= 1
+    if d != space.dimension:
+        space.dimension = d
+        refit(space, X)
+    return space
+
+
+def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> sp.csr_matrix:
+    """The MDL savings matrix C of Eq. 3 (sparse: only eigenspaces that share postures interact).
+
+    Diagonal, Eq. 4 with K2 kept (3.3.2): c_jj = K0 #E_j - K1 d_j - K2 #E_j d_j - K3 #E_j rho_j.
+    Off-diagonal, Eq. 7: c_jk = #E_jk (-K0 + K2 d_jk + K3 rho_jk) / 2, rho_jk the larger of the RMS errors
+    of the shared postures in E_j and in E_k (the encoding that is not needed), d_jk the larger dimension.
+    The halving is because h^T C h counts every pair twice (c_jk and c_kj), as in Leonardis et al.'s
+    formulation; without it a shared posture's saving would be taken back twice.
+    """
+    r = len(spaces)
+    n = np.array([s.size for s in spaces], dtype=float)
+    d = np.array([s.dimension for s in spaces], dtype=float)
+    rho = np.array([s.rho for s in spaces])
+    diagonal = n - limits.k1 * d - limits.k2 * n * d - limits.k3 * n * rho
+    owner = np.concatenate([np.full(s.size, j) for j, s in enumerate(spaces)])
+    point = np.concatenate([s.members for s in spaces])
+    error = np.concatenate([reconstruction_errors(X, s, s.members) for s in spaces])
+    order = np.lexsort((owner, point))
+    owner, point, error = owner[order], point[order], error[order]
+    same = np.flatnonzero(point[1:] == point[:-1])  # pairs (after reduction a posture is in <= 2 spaces)
+    rows, columns = owner[same], owner[same + 1]
+    keys = rows * r + columns
+    unique, inverse = np.unique(keys, return_inverse=True)
+    count = np.bincount(inverse)
+    # rho_jk: the larger of the two RMS errors of the shared postures, in E_j and in E_k.
+    rms_j = np.sqrt(np.bincount(inverse, error[same] ** 2) / count)
+    rms_k = np.sqrt(np.bincount(inverse, error[same + 1] ** 2) / count)
+    largest = np.maximum(rms_j, rms_k)
+    dim_pair = np.maximum(d[unique // r], d[unique % r])
+    values = count * 0.5 * (-1.0 + limits.k2 * dim_pair + limits.k3 * largest)
+    upper = sp.coo_matrix((values, (unique // r, unique % r)), shape=(r, r))
+    return (upper + upper.T + sp.diags(diagonal)).tocsr()
+
+
+def greedy_selection(C: sp.csr_matrix) -> np.ndarray:
+    """Greedy maximisation of h^T C h (3.1.2.2): add the eigenspace with the largest gain while it is positive."""
+    r = C.shape[0]
+    gains = C.diagonal().astype(float).copy()
+    chosen = np.zeros(r, dtype=bool)
+    off = C - sp.diags(C.diagonal())
+    off = off.tocsr()
+    while True:
+        candidates = np.where(chosen, -np.inf, gains)
+        j = int(np.argmax(candidates)) if r else 0
+        if r == 0 or candidates[j] <= 0.0:
+            break
+        chosen[j] = True
+        row = slice(off.indptr[j], off.indptr[j + 1])
+        gains[off.indices[row]] += 2.0 * off.data[row]
+    return np.flatnonzero(chosen)
+
+
+def select_eigenspaces(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> list[Eigenspace]:
+    """Eigenspace selection by MDL (3.1.2.2): the greedy subset of ``spaces`` with the largest savings."""
+    if not spaces:
+        return spaces
+    keep = greedy_selection(savings_matrix(spaces, X, limits))
+    return [spaces[j] for j in keep]
+
+
+def unify(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> list[Eigenspace]:
+    """Final selection and unification (3.3.3): discard order-0 eigenspaces, then give every posture to the
+    one eigenspace (among those holding it) that reconstructs it best; as after the datapoint reduction,
+    an eigenspace that lost postures is lowered in dimension where the thresholds allow."""
+    spaces = [s for s in spaces if s.dimension > 0]
+    if not spaces:
+        return spaces
+    owner = np.concatenate([np.full(s.size, j) for j, s in enumerate(spaces)])
+    point = np.concatenate([s.members for s in spaces])
+    error = np.concatenate([reconstruction_errors(X, s, s.members) for s in spaces])
+    order = np.lexsort((error, point))
+    point_sorted = point[order]
+    best = order[np.r_[True, point_sorted[1:] != point_sorted[:-1]]]
+    out = []
+    for j, space in enumerate(spaces):
+        members = np.sort(point[best][owner[best] == j])
+        if len(members) <= space.dimension:  # too few postures left to span its directions
+            continue
+        changed = len(members) != space.size
+        space.members = members
+        space = lower_dimension(space, X, limits) if changed else refit(space, X)
+        if space.dimension > 0:
+            out.append(space)
+    return out
+
+
+class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
+    """Multiple Eigenspaces: a data-driven set of low-dimensional linear spaces, each with its own dimension.
+
+    Parameters (defaults: seed 000, Tables 2 and 3)
+    ----------
+    seed_scope : datapoints per seed (temporally adjacent postures of one movement).
+    sigma : allowed error level; ``None`` uses ``sigma_scale * sqrt(||Cov(X)||)`` (Table 3).
+    sigma_scale : 0.75 (Table 3).
+    delta_threshold : delta_th in units of sigma, 2.0.
+    rho_upgrade : rho_th2 in units of sigma, 1.2 (a dimension upgrade is tried above it).
+    rho_accept : rho_th1 in units of sigma, 1.0 (the upgrade is accepted below it).
+    k3 : K3/K0, 1.1.
+    k2 : K2/K0; ``None`` = 1 / n_features (1/24 for 24-joint postures, 3.3.2).
+    max_cycles : safety bound on grow-reduce-select cycles.
+    growth_iterations : growing iterations per cycle; ``None`` grows every eigenspace until it stops.
+    tol : the cycle stops when at most ``tol * n_samples`` eigenspaces took a posture they had never held
+        and the selection removed none (tol = 0: the paper's "no eigenspace can further be grown"; the
+        last cycles before that only shuffle a few postures between order-0 eigenspaces).
+
+    Attributes
+    ----------
+    sigma_ : the sigma used. means_, bases_ (list of (d, n_features)), dimensions_, members_ (list of index
+    arrays), labels_ (eigenspace per training posture, -1 for none), delta_ (each posture's error to the
+    eigenspace it belongs to, NaN for none), n_cycles_, history_ (per cycle: eigenspaces before/after
+    selection and how many grew).
+    """
+
+    def __init__(
+        self,
+        seed_scope: int = 4,
+        sigma: float | None = None,
+        sigma_scale: float = 0.75,
+        sigma_norm: str = "mean_variance",
+        delta_threshold: float = 2.0,
+        rho_upgrade: float = 1.2,
+        rho_accept: float = 1.0,
+        k3: float = 1.1,
+        k2: float | None = None,
+        max_cycles: int = 200,
+        growth_iterations: int | None = None,
+        tol: float = 1e-3,
+    ):
+        self.seed_scope = seed_scope
+        self.sigma = sigma
+        self.sigma_scale = sigma_scale
+        self.sigma_norm = sigma_norm
+        self.delta_threshold = delta_threshold
+        self.rho_upgrade = rho_upgrade
+        self.rho_accept = rho_accept
+        self.k3 = k3
+        self.k2 = k2
+        self.max_cycles = max_cycles
+        self.growth_iterations = growth_iterations
+        self.tol = tol
+
+    def thresholds(self, X: np.ndarray) -> Thresholds:
+        sigma = covariance_sigma(X, self.sigma_scale, self.sigma_norm) if self.sigma is None else float(self.sigma)
+        if not sigma > 0:
+            raise ValueError("sigma is zero: the postures do not vary")
+        return Thresholds(
+            sigma=sigma,
+            delta=self.delta_threshold * sigma,
+            rho_upgrade=self.rho_upgrade * sigma,
+            rho_accept=self.rho_accept * sigma,
+            k3=self.k3,
+            k2=1.0 / X.shape[1] if self.k2 is None else float(self.k2),
+        )
+
+    def fit(self, X, y=None, groups=None):
+        """Fit on postures ``X`` (n_samples, n_features); ``groups`` labels the movement of each row
+        (rows of one movement consecutive and in time order) so that seeds never straddle two movements."""
+        X = validate_data(self, X, dtype=np.float64, ensure_min_samples=2)
+        if self.seed_scope < 1:
+            raise ValueError(f"seed_scope must be >= 1, got {self.seed_scope}")
+        groups = np.zeros(len(X), dtype=np.int64) if groups is None else np.asarray(groups)
+        if len(groups) != len(X):
+            raise ValueError(f"groups has {len(groups)} entries for {len(X)} postures")
+        limits = self.thresholds(X)
+        norms = np.einsum("ij,ij->i", X, X)
+        tree = cKDTree(X)
+        spaces = [refit(s, X) for s in make_seeds(groups, self.seed_scope)]
+        history = []
+        for _cycle in range(self.max_cycles):
+            counts: dict[str, int] = {}
+            grew = 0
+            for _step in range(self.growth_iterations or 10**9):
+                growing = [s for s in spaces if s.growing]
+                if not growing:
+                    break
+                chosen = candidates_for(growing, X, norms, tree, limits)
+                outcomes = [grow_once(s, X, c, limits) for s, c in zip(growing, chosen, strict=True)]
+                for o in outcomes:
+                    counts[o] = counts.get(o, 0) + 1
+                grew += sum(o in ("accepted", "upgraded") for o in outcomes)  # took a posture never held
+            before = len(spaces)
+            spaces = reduce_datapoints(spaces, X, limits)
+            spaces = select_eigenspaces(spaces, X, limits)
+            history.append(
+                {
+                    "outcomes": counts,
+                    "dimensions": np.bincount([s.dimension for s in spaces]).tolist(),
+                    "spaces_before_selection": before,
+                    "spaces_after_selection": len(spaces),
+                }
+            )
+            removed = before - len(spaces)
+            # Stop when (almost) no eigenspace took a posture it never held and the selection removed
+            # none: a cycle that only re-grows postures lost in a reduction still lets the selection see
+            # (and drop) eigenspaces that have become redundant. Each cycle adds postures or removes a
+            # space, so the loop ends.
+            if grew <= self.tol * len(X) and removed == 0:
+                break
+        spaces = unify(spaces, X, limits)
+        self.sigma_ = limits.sigma
+        self.thresholds_ = limits
+        self.n_cycles_ = len(history)
+        self.history_ = history
+        self._set_spaces(spaces, X)
+        return self
+
+    def _set_spaces(self, spaces: list[Eigenspace], X: np.ndarray) -> None:
+        self.means_ = [s.mean for s in spaces]
+        self.bases_ = [s.basis for s in spaces]
+        self.dimensions_ = np.array([s.dimension for s in spaces], dtype=np.int64)
+        self.members_ = [s.members for s in spaces]
+        self.rho_ = np.array([s.rho for s in spaces])
+        self.labels_ = np.full(len(X), -1, dtype=np.int64)
+        self.delta_ = np.full(len(X), np.nan)
+        for j, space in enumerate(spaces):
+            self.labels_[space.members] = j
+            self.delta_[space.members] = reconstruction_errors(X, space, space.members)
+
+    @property
+    def n_eigenspaces_(self) -> int:
+        check_is_fitted(self, "means_")
+        return len(self.means_)
+
+    def _spaces(self) -> list[Eigenspace]:
+        return [
+            Eigenspace(members=m, dimension=int(d), mean=mu, basis=b)
+            for m, d, mu, b in zip(self.members_, self.dimensions_, self.means_, self.bases_, strict=True)
+        ]
+
+    def errors(self, X) -> np.ndarray:
+        """delta of each posture to each eigenspace, (n_samples, n_eigenspaces)."""
+        check_is_fitted(self, "means_")
+        X = validate_data(self, X, dtype=np.float64, reset=False)
+        if not self.means_:
+            return np.empty((len(X), 0))
+        return errors_to_all(X, self._spaces())
+
+    def predict(self, X) -> np.ndarray:
+        """The eigenspace that reconstructs each posture best; -1 where even the best error is >= delta_th."""
+        delta = self.errors(X)
+        if delta.shape[1] == 0:
+            return np.full(len(delta), -1, dtype=np.int64)
+        best = np.argmin(delta, axis=1)
+        return np.where(delta[np.arange(len(delta)), best] < self.thresholds_.delta, best, -1)
+
+    def transform(self, X) -> np.ndarray:
+        """Coordinates of each posture in its predicted eigenspace, (n_samples, max dimension), NaN-padded."""
+        X = np.asarray(X, dtype=np.float64)
+        labels = self.predict(X)
+        width = int(self.dimensions_.max()) if len(self.dimensions_) else 0
+        out = np.full((len(X), width), np.nan)
+        for j in np.unique(labels[labels >= 0]):
+            rows = labels == j
+            out[rows, : self.dimensions_[j]] = (X[rows] - self.means_[j]) @ self.bases_[j].T
+        return out
+
+    def inverse_transform(self, coordinates, labels) -> np.ndarray:
+        """Postures at ``coordinates`` in eigenspaces ``labels`` (the reconstruction x-hat of Eq. 1)."""
+        coordinates = np.atleast_2d(np.asarray(coordinates, dtype=float))
+        labels = np.asarray(labels)
+        out = np.empty((len(labels), self.n_features_in_))
+        for i, j in enumerate(labels):
+            d = self.dimensions_[j]
+            out[i] = self.means_[j] + coordinates[i, :d] @ self.bases_[j]
+        return out

@@ -1,0 +1,273 @@
+"""The taxonomy stage's work: postures -> Multiple Eigenspaces per subject -> names, baselines, scores."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from sklearn.cluster import KMeans
+from sklearn.decomposition import PCA
+from sklearn.metrics import adjusted_rand_score, homogeneity_completeness_v_measure
+from sklearn.mixture import GaussianMixture
+
+from graspflow.io.artifacts import Column, Table
+from graspflow.taxonomy.config import TaxonomyConfig
+from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
+from graspflow.taxonomy.postures import INNER_HAND, movement_postures
+from graspflow.taxonomy.references import ReferenceSet, distances_to_segment
+
+IDENTITY = ["subject", "session", "trial", "frame"]
+
+
+@dataclass
+class SubjectTaxonomy:
+    """One subject's result, kept for the figures."""
+
+    subject: str
+    postures: pd.DataFrame
+    model: MultipleEigenspaces
+    me_delta: np.ndarray  # each posture's delta to its eigenspace (nearest one if it has none)
+    pca_delta: np.ndarray
+    names: list[str]
+    coordinate_ranges: list[tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass
+class TaxonomyResult:
+    tables: dict[str, Table]
+    summary: list[str]
+    subjects: list[SubjectTaxonomy] = field(default_factory=list)
+
+
+def _estimator(cfg: TaxonomyConfig) -> MultipleEigenspaces:
+    s = cfg.eigenspaces
+    return MultipleEigenspaces(
+        seed_scope=s.seed_scope,
+        sigma_scale=s.sigma_scale,
+        sigma_norm=s.sigma_norm,
+        delta_threshold=s.delta_threshold,
+        rho_upgrade=s.rho_upgrade,
+        rho_accept=s.rho_accept,
+        k3=s.k3,
+        k2=s.k2,
+        tol=s.tol,
+        max_cycles=s.max_cycles,
+    )
+
+
+def _scores(labels_true: np.ndarray, labels_found: np.ndarray) -> dict[str, float]:
+    h, c, v = homogeneity_completeness_v_measure(labels_true, labels_found)
+    return {
+        "homogeneity": h,
+        "completeness": c,
+        "v_measure": v,
+        "adjusted_rand": adjusted_rand_score(labels_true, labels_found),
+    }
+
+
+def _majority(labels: np.ndarray) -> tuple[str, float]:
+    values, counts = np.unique(labels, return_counts=True)
+    best = int(np.argmax(counts))
+    return str(values[best]), float(counts[best] / counts.sum())
+
+
+def analyse_subject(
+    subject: str,
+    postures: pd.DataFrame,
+    cfg: TaxonomyConfig,
+    references: ReferenceSet,
+    seed: int,
+    family_dimensions: dict[str, int] | None,
+) -> tuple[SubjectTaxonomy, dict[str, pd.DataFrame]]:
+    """Multiple Eigenspaces on one subject's postures, named after the reference set, with baselines."""
+    X = postures[list(INNER_HAND)].to_numpy(dtype=float)
+    movements = postures.groupby(["session", "trial"], sort=False).ngroup().to_numpy()
+    model = _estimator(cfg).fit(X, groups=movements)
+    labels = model.labels_
+    errors = model.errors(X)
+    me_delta = np.where(labels >= 0, model.delta_, errors.min(axis=1) if errors.shape[1] else np.nan)
+    pca = PCA(n_components=min(cfg.pca_components, X.shape[1], len(X))).fit(X)
+    pca_delta = np.linalg.norm(X - pca.inverse_transform(pca.transform(X)), axis=1)
+
+    rows, basis_rows, names, ranges = [], [], [], []
+    matrix = references.matrix()
+    true = postures["label"].to_numpy().astype(str)
+    has_truth = bool(np.all(true != ""))
+    for j in range(model.n_eigenspaces_):
+        members = model.members_[j]
+        coordinates = (X[members] - model.means_[j]) @ model.bases_[j].T
+        low, high = coordinates.min(axis=0), coordinates.max(axis=0)
+        ranges.append((low, high))
+        distance = distances_to_segment(matrix, model.means_[j], model.bases_[j], low, high)
+        order = np.argsort(distance)
+        best, second = references.entries[order[0]], references.entries[order[1]]
+        names.append(best.name)
+        row = {
+            "subject": subject,
+            "eigenspace": j,
+            "dimension": int(model.dimensions_[j]),
+            "size": len(members),
+            "rho": float(model.rho_[j]),
+            "taxonomy_label": best.name,
+            "taxonomy_source": best.taxonomy,
+            "distance": float(distance[order[0]]),
+            "second_label": second.name,
+            "second_distance": float(distance[order[1]]),
+        }
+        if has_truth:
+            majority, purity = _majority(true[members])
+            row.update({"true_label": majority, "purity": purity, "name_matches_truth": best.answers_to(majority)})
+            if family_dimensions is not None:
+                row["true_dimension"] = int(family_dimensions.get(majority, -1))
+        rows.append(row)
+        basis = np.vstack([model.means_[j], model.bases_[j]])
+        for k, vector in enumerate(basis):
+            basis_rows.append(
+                {
+                    "subject": subject,
+                    "eigenspace": j,
+                    "vector": "mean" if k == 0 else f"direction_{k}",
+                    "coordinate_min": np.nan if k == 0 else float(low[k - 1]),
+                    "coordinate_max": np.nan if k == 0 else float(high[k - 1]),
+                    **dict(zip(INNER_HAND, vector, strict=True)),
+                }
+            )
+
+    assignments = postures[[*IDENTITY, "step", "label"]].copy()
+    assignments["eigenspace"] = labels
+    assignments["delta"] = np.where(labels >= 0, model.delta_, np.nan)
+    assignments["nearest_delta"] = me_delta
+    assignments["pca_delta"] = pca_delta
+    coordinates = np.full((len(X), max(int(model.dimensions_.max(initial=0)), 1)), np.nan)
+    for j in range(model.n_eigenspaces_):
+        m = model.members_[j]
+        coordinates[m, : model.dimensions_[j]] = (X[m] - model.means_[j]) @ model.bases_[j].T
+    for k in range(coordinates.shape[1]):
+        assignments[f"coordinate_{k + 1}"] = coordinates[:, k]
+
+    score_rows = []
+    k = model.n_eigenspaces_
+    if k >= 1:
+        kmeans = KMeans(n_clusters=k, n_init=10, random_state=seed).fit(X)
+        gmm = GaussianMixture(n_components=k, covariance_type="full", reg_covar=1e-6, random_state=seed).fit(X)
+        assignments["kmeans"] = kmeans.labels_
+        assignments["gmm"] = gmm.predict(X)
+        kept = labels >= 0
+        if has_truth and kept.sum() > 1:
+            for method, found in (
+                ("multiple_eigenspaces", labels),
+                ("kmeans", assignments["kmeans"].to_numpy()),
+                ("gmm", assignments["gmm"].to_numpy()),
+            ):
+                scores = _scores(true[kept], found[kept])
+                scores_all = _scores(true, found) if method != "multiple_eigenspaces" else {}
+                entry = {"subject": subject, "method": method, "clusters": k, "postures_scored": int(kept.sum())}
+                entry.update(scores)
+                entry.update({f"{name}_all_postures": value for name, value in scores_all.items()})
+                if method == "multiple_eigenspaces" and family_dimensions is not None:
+                    entry["dimension_match"] = float(np.mean([r["dimension"] == r["true_dimension"] for r in rows]))
+                entry["kept_fraction"] = float(kept.mean())
+                score_rows.append(entry)
+    result = SubjectTaxonomy(subject, postures, model, me_delta, pca_delta, names, ranges)
+    frames = {
+        "eigenspaces": pd.DataFrame(rows),
+        "eigenspace_basis": pd.DataFrame(basis_rows),
+        "assignments": assignments,
+        "scores": pd.DataFrame(score_rows),
+    }
+    return result, frames
+
+
+_COLUMNS = {
+    "eigenspaces": {
+        "dimension": Column("", "number of directions (0 = a mean posture only)"),
+        "size": Column("", "postures in the eigenspace after the final unification"),
+        "rho": Column("rad", "RMS reconstruction error of its postures (seed 000 Eq. 2)"),
+        "taxonomy_label": Column("", "nearest reference posture (over the part of the eigenspace its postures span)"),
+        "distance": Column("rad", "Euclidean distance over the 24 joints to that reference"),
+        "second_distance": Column("rad", "distance to the second nearest reference"),
+        "purity": Column("", "fraction of its postures from its most common true grasp type"),
+    },
+    "eigenspace_basis": {
+        "vector": Column("", "mean posture, or the k-th orthonormal direction"),
+        "coordinate_min": Column("rad", "smallest coordinate of its postures along this direction"),
+        "coordinate_max": Column("rad", "largest coordinate of its postures along this direction"),
+        **{j: Column("rad", "posture or direction component") for j in INNER_HAND},
+    },
+    "assignments": {
+        "step": Column("", "index of the posture within its movement (0 .. frames_per_movement-1)"),
+        "eigenspace": Column("", "eigenspace holding the posture, -1 for none (order-0 or left out)"),
+        "delta": Column("rad", "reconstruction error in its eigenspace (seed 000 Eq. 1)"),
+        "nearest_delta": Column("rad", "delta in the best eigenspace, also for postures in none"),
+        "pca_delta": Column("rad", "reconstruction error with the PCA baseline (seed 000 Fig. 5)"),
+        "kmeans": Column("", "k-means cluster, as many clusters as eigenspaces"),
+        "gmm": Column("", "Gaussian-mixture component, as many as eigenspaces"),
+    },
+    "scores": {
+        "homogeneity": Column("", "1 = each cluster holds one true grasp type (on the postures kept)"),
+        "completeness": Column("", "1 = each true grasp type lies in one cluster (on the postures kept)"),
+        "adjusted_rand": Column("", "adjusted Rand index against the true grasp types"),
+        "dimension_match": Column("", "fraction of eigenspaces whose dimension equals their family's"),
+        "kept_fraction": Column("", "postures in eigenspaces of order >= 1"),
+    },
+}
+
+
+def build_taxonomy(
+    joint_angles: pd.DataFrame,
+    trials: pd.DataFrame,
+    cfg: TaxonomyConfig,
+    references: ReferenceSet,
+    *,
+    seed: int = 0,
+    family_dimensions: dict[str, int] | None = None,
+    progress=lambda items: items,
+) -> TaxonomyResult:
+    postures = movement_postures(
+        joint_angles,
+        trials,
+        frames_per_movement=cfg.frames_per_movement,
+        closing_only=cfg.window == "closing",
+        exclude_labels=tuple(cfg.exclude_labels),
+    )
+    if not cfg.per_subject:
+        postures = postures.assign(subject="all")
+    frames: dict[str, list[pd.DataFrame]] = {name: [] for name in _COLUMNS}
+    subjects, summary = [], []
+    for subject, group in progress(list(postures.groupby("subject", sort=True))):
+        result, parts = analyse_subject(
+            str(subject), group.reset_index(drop=True), cfg, references, seed, family_dimensions
+        )
+        subjects.append(result)
+        for name, frame in parts.items():
+            frames[name].append(frame)
+        dims = np.bincount(result.model.dimensions_, minlength=3)
+        named = ", ".join(sorted(set(result.names)))
+        summary.append(
+            f"{subject}: {len(group)} postures, sigma {np.rad2deg(result.model.sigma_):.1f} deg, "
+            f"{result.model.n_eigenspaces_} eigenspaces of order >= 1 (dimensions "
+            + " / ".join(f"{d}-D x{n}" for d, n in enumerate(dims) if n and d)
+            + f") after {result.model.n_cycles_} cycles; named {named}"
+        )
+        score = parts["scores"]
+        if len(score):
+            me = score[score.method == "multiple_eigenspaces"].iloc[0]
+            line = (
+                f"{subject}: vs true grasp types homogeneity {me.homogeneity:.3f}, completeness {me.completeness:.3f}, "
+                f"ARI {me.adjusted_rand:.3f} on {me.kept_fraction:.0%} of postures"
+            )
+            if "dimension_match" in me and np.isfinite(me.dimension_match):
+                line += f", dimension right for {me.dimension_match:.0%} of eigenspaces"
+            for method in ("kmeans", "gmm"):
+                other = score[score.method == method].iloc[0]
+                line += f"; {method} {other.homogeneity:.3f}/{other.completeness:.3f}/{other.adjusted_rand:.3f}"
+            summary.append(line)
+    tables = {
+        name: Table(pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(), _COLUMNS[name])
+        for name, parts in frames.items()
+    }
+    tables["eigenspaces"] = Table(
+        tables["eigenspaces"].frame, _COLUMNS["eigenspaces"], extra={"references": references.source}
+    )
+    return TaxonomyResult(tables, summary, subjects)

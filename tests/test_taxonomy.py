@@ -1,0 +1,288 @@
+"""Multiple Eigenspaces (seed 000, section 3): each step pinned on small cases, the paper's toy case, the lab."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from sklearn.base import clone
+from sklearn.decomposition import PCA
+
+from graspflow.taxonomy.eigenspaces import (
+    Eigenspace,
+    MultipleEigenspaces,
+    Thresholds,
+    best_candidates,
+    covariance_sigma,
+    errors_to_all,
+    grow_once,
+    make_seeds,
+    reconstruction_errors,
+    reduce_datapoints,
+    refit,
+    savings_matrix,
+    select_eigenspaces,
+    unify,
+)
+from graspflow.taxonomy.postures import INNER_HAND, movement_postures, movement_window
+from graspflow.taxonomy.references import distances_to_segment, load_references
+
+SIGMA = 0.1
+LIMITS = Thresholds(sigma=SIGMA, delta=2.0 * SIGMA, rho_upgrade=1.2 * SIGMA, rho_accept=1.0 * SIGMA, k3=1.1, k2=0.5)
+
+
+def two_lines(seed: int = 0, noise: float = 0.01):
+    """Seed 000 Fig. 2: data on two 1-D lines in 2-D, sampled as 20-point 'movements'."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, 20)
+    parts, truth = [], []
+    for _ in range(10):
+        parts.append(np.c_[2.0 * t, 0.6 * t] + rng.normal(0, noise, (20, 2)))
+        parts.append(np.c_[1.5 + 0.6 * t, 2.0 - 1.8 * t] + rng.normal(0, noise, (20, 2)))
+        truth += [0] * 20 + [1] * 20
+    return np.vstack(parts), np.repeat(np.arange(len(parts)), 20), np.array(truth)
+
+
+def space(X, members, dimension=0):
+    return refit(Eigenspace(members=np.asarray(members, dtype=np.int64), dimension=dimension), X)
+
+
+# --- the paper's toy case ---------------------------------------------------------------------------
+def test_two_lines_are_recovered_where_pca_is_not_meaningful():
+    X, movements, truth = two_lines()
+    model = MultipleEigenspaces(sigma=0.05).fit(X, groups=movements)
+    assert model.n_eigenspaces_ == 2
+    assert list(model.dimensions_) == [1, 1]
+    directions = [np.array([2.0, 0.6]), np.array([0.6, -1.8])]
+    for basis, members in zip(model.bases_, model.members_, strict=True):
+        line = np.bincount(truth[members], minlength=2).argmax()
+        assert np.mean(truth[members] == line) >= 0.99  # one line only (bar a point where they near)
+        assert len(members) >= 190  # and nearly all of its 200 points
+        cosine = abs(basis[0] @ directions[line]) / np.linalg.norm(directions[line])
+        assert cosine > np.cos(np.deg2rad(1.0))
+    # PCA: 2 PCs reconstruct exactly (and explain nothing); 1 PC leaves an error far above the noise.
+    one = PCA(1).fit(X)
+    assert np.sqrt(np.mean(np.sum((X - one.inverse_transform(one.transform(X))) ** 2, axis=1))) > 0.3
+    assert np.nanmax(model.delta_) < 0.05  # every posture sits within the noise of its line
+
+
+def test_sigma_follows_table_3_with_each_norm():
+    X, _, _ = two_lines()
+    cov = np.cov(X, rowvar=False)
+    assert covariance_sigma(X) == pytest.approx(0.75 * np.sqrt(np.trace(cov) / 2))
+    assert covariance_sigma(X, norm="spectral") == pytest.approx(0.75 * np.sqrt(np.linalg.eigvalsh(cov).max()))
+    assert covariance_sigma(X, norm="frobenius") == pytest.approx(0.75 * np.sqrt(np.linalg.norm(cov)))
+    with pytest.raises(ValueError, match="sigma_norm"):
+        covariance_sigma(X, norm="nuclear")
+
+
+# --- seeds and errors -------------------------------------------------------------------------------
+def test_seeds_are_runs_of_adjacent_postures_inside_each_movement():
+    groups = np.array([0] * 10 + [1] * 7)
+    seeds = make_seeds(groups, 4)
+    assert [list(s.members) for s in seeds] == [
+        [0, 1, 2, 3],
+        [4, 5, 6, 7, 8, 9],
+        list(range(10, 17)),
+    ]  # remainders join
+    assert all(s.dimension == 0 for s in seeds)
+
+
+def test_reconstruction_error_is_the_distance_to_the_projection():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(50, 5))
+    s = space(X, np.arange(50), dimension=2)
+    centred = X - s.mean
+    projection = centred @ s.basis.T @ s.basis
+    expected = np.linalg.norm(centred - projection, axis=1)
+    assert np.allclose(reconstruction_errors(X, s), expected, atol=1e-12)
+    assert np.allclose(errors_to_all(X, [s, space(X, [0, 1, 2])])[:, 0], expected, atol=1e-9)
+    # rho is Eq. 2: the RMS of the members' deltas
+    assert s.rho == pytest.approx(np.sqrt(np.mean(expected**2)), rel=1e-9)
+
+
+# --- growing (3.1.2.1) ------------------------------------------------------------------------------
+def _line_points(n, offset=0.0, direction=(1.0, 0.0, 0.0), start=0.0):
+    t = start + np.arange(n) * 0.05
+    return np.outer(t, direction) + offset
+
+
+def test_growing_accepts_close_datapoints_at_most_scope_of_them():
+    X = np.vstack([[[0.0, 0, 0], [0.01, 0, 0], [0, 0.01, 0], [0.01, 0.01, 0]], 0.02 + np.zeros((10, 3))])
+    X[4:] += np.random.default_rng(0).normal(0, 0.005, (10, 3))
+    s = space(X, [0, 1, 2, 3])
+    delta = errors_to_all(X, [s])[:, 0]
+    chosen = best_candidates(s, delta, LIMITS)
+    assert len(chosen) == 4 and set(chosen) <= set(range(4, 14))  # scope = current size
+    assert set(chosen) == set(np.argsort(delta)[4:8])  # the four smallest deltas among non-members
+    assert grow_once(s, X, chosen, LIMITS) == "accepted"
+    assert s.size == 8 and s.dimension == 0
+
+
+def test_growing_upgrades_the_dimension_when_that_explains_the_new_points():
+    X = _line_points(16)  # a line 0.75 long: at dimension 0 its spread is far above rho_th2
+    s = space(X, [6, 7, 8, 9])
+    assert grow_once(s, X, np.array([0, 1, 2, 3, 12, 13, 14, 15]), LIMITS) == "upgraded"
+    assert s.dimension == 1 and s.size == 12 and s.rho < 1e-9
+    assert abs(s.basis[0] @ [1.0, 0.0, 0.0]) == pytest.approx(1.0)
+
+
+def test_growing_reverts_and_stops_when_even_one_more_dimension_fails():
+    spread = [[0.5, 0, 0], [0, 0.5, 0], [0, 0, 0.5], [-0.5, -0.5, -0.5]]
+    X = np.vstack([np.zeros((4, 3)), spread])  # a tight seed and points spread in every direction
+    s = space(X, [0, 1, 2, 3])
+    before = s.members.copy()
+    assert grow_once(s, X, np.array([4, 5, 6, 7]), LIMITS) == "reverted"
+    assert np.array_equal(s.members, before) and s.dimension == 0 and not s.growing
+
+
+def test_growing_is_exhausted_when_no_datapoint_is_under_delta_th():
+    X = np.vstack([np.zeros((4, 3)), np.full((3, 3), 5.0)])
+    s = space(X, [0, 1, 2, 3])
+    chosen = best_candidates(s, errors_to_all(X, [s])[:, 0], LIMITS)
+    assert len(chosen) == 0
+    assert grow_once(s, X, chosen, LIMITS) == "exhausted" and not s.growing
+
+
+# --- datapoint reduction (3.3.1) --------------------------------------------------------------------
+def test_reduction_keeps_each_posture_in_its_two_best_eigenspaces_and_lowers_dimensions():
+    rng = np.random.default_rng(3)
+    X = np.vstack([rng.normal(0, 0.01, (6, 3)), _line_points(10, offset=np.array([0.0, 0.3, 0.0]))])
+    shared = 0  # posture 0 is in all three eigenspaces
+    a = space(X, [0, 1, 2, 3, 4, 5])  # the tight cluster around the origin: best for posture 0
+    b = space(X, [0, 1, 2, 3, 4, 5, 6, 7])  # the cluster plus two line points
+    line = space(X, [0, *list(range(6, 16))], dimension=1)  # the line, with posture 0 (far off it) as well
+    delta = {k: reconstruction_errors(X, e, np.array([shared]))[0] for k, e in enumerate((a, b, line))}
+    worst = max(delta, key=delta.get)
+    out = reduce_datapoints([a, b, line], X, LIMITS)
+    holders = [k for k, e in enumerate(out) if shared in e.members]
+    assert len(holders) == 2 and worst not in holders
+    # the line lost posture 0: it is refitted and stays 1-D (dimension 0 would not hold its points)
+    assert out[2].dimension == 1 and out[2].rho < 1e-6
+    # a 1-D eigenspace whose extra points are taken away drops to dimension 0 when that is good enough
+    flat = space(X, [0, 1, 2, 3, 4, 5, 6, 7], dimension=1)
+    others = [space(X, [6, 7, 8, 9], dimension=1), space(X, [6, 7, 10, 11], dimension=1)]  # exact for 6 and 7
+    lowered = reduce_datapoints([flat, *others], X, LIMITS)[0]
+    assert 6 not in lowered.members and 7 not in lowered.members and lowered.dimension == 0
+
+
+# --- MDL selection (3.1.2.2, 3.3.2) -----------------------------------------------------------------
+def test_savings_matrix_entries_follow_eq_4_and_eq_7():
+    X = _line_points(12)
+    a, b = space(X, range(0, 8), dimension=1), space(X, range(4, 12), dimension=1)
+    C = savings_matrix([a, b], X, LIMITS).toarray()
+    n, d = 8, 1
+    assert C[0, 0] == pytest.approx(n - LIMITS.k1 * d - LIMITS.k2 * n * d - LIMITS.k3 * n * a.rho)
+    shared = 4  # postures 4..7, both eigenspaces reconstruct them exactly
+    assert C[0, 1] == pytest.approx(shared * 0.5 * (-1.0 + LIMITS.k2 * 1 + LIMITS.k3 * 0.0), abs=1e-9)
+    assert C[0, 1] == C[1, 0]
+
+
+def test_selection_drops_a_duplicate_keeps_disjoint_spaces_and_rejects_a_poor_one():
+    X = np.vstack([_line_points(12), _line_points(12, offset=np.array([0.0, 2.0, 0.0]))])
+    first, duplicate = space(X, range(12), 1), space(X, range(12), 1)
+    other = space(X, range(12, 24), 1)
+    kept = select_eigenspaces([first, duplicate, other], X, LIMITS)
+    assert len(kept) == 2 and any(k is other for k in kept)
+    # an eigenspace whose error costs more than it saves: K3 * rho > K0 (1 - d/n - d K2)
+    rng = np.random.default_rng(4)
+    Y = rng.normal(0, 1.0, (10, 3))
+    poor = space(Y, range(10))
+    assert select_eigenspaces([poor], Y, LIMITS) == []
+
+
+# --- final unification (3.3.3) ----------------------------------------------------------------------
+def test_unification_drops_order_zero_and_gives_each_posture_one_eigenspace():
+    second = np.array([0.0, 1.0, 0.0])
+    X = np.vstack([_line_points(12), _line_points(12, offset=second), np.zeros((4, 3)) - second])
+    line_a = space(X, [*list(range(12)), 12, 13], 1)  # also holds two postures of the other line
+    line_b = space(X, range(12, 24), 1)
+    blob = space(X, range(24, 28), 0)
+    out = unify([line_a, line_b, blob], X, LIMITS)
+    assert len(out) == 2 and all(s.dimension == 1 for s in out)  # the order-0 blob is gone
+    assert [list(s.members) for s in out] == [list(range(12)), list(range(12, 24))]  # 12, 13 to their line
+
+
+# --- the estimator -----------------------------------------------------------------------------------
+def test_estimator_contract_predict_and_transform():
+    X, movements, truth = two_lines(seed=5)
+    model = MultipleEigenspaces(sigma=0.05)
+    assert clone(model).get_params() == model.get_params()
+    assert model.fit(X, groups=movements) is model
+    new, _, new_truth = two_lines(seed=6)
+    predicted = model.predict(new)
+    mapping = {j: np.bincount(truth[m]).argmax() for j, m in enumerate(model.members_)}
+    assert np.mean([mapping.get(p, -1) == t for p, t in zip(predicted, new_truth, strict=True)]) > 0.97
+    coordinates = model.transform(new)
+    back = model.inverse_transform(coordinates, predicted)
+    assert np.sqrt(np.mean(np.sum((back - new) ** 2, axis=1))) < 0.03  # within the noise
+    far = np.array([[50.0, -50.0]])
+    assert model.predict(far)[0] == -1
+    with pytest.raises(ValueError, match="groups"):
+        MultipleEigenspaces().fit(X, groups=movements[:-1])
+
+
+# --- posture selection ------------------------------------------------------------------------------
+def test_movement_window_finds_onset_pause_and_hold_of_a_minimum_jerk_grasp():
+    from graspflow.lab.movement import blend
+
+    rate = 480.0
+    t = np.arange(int(4.0 * rate)) / rate
+    rest, opened, closed = np.zeros(24), np.full(24, 0.5), np.full(24, 0.3)
+    a = blend(t, 1.0, 1.6)[:, None]
+    b = blend(t, 1.6, 2.2)[:, None]
+    q = rest + a * (opened - rest) + b * (closed - opened)
+    q += np.random.default_rng(0).normal(0, np.deg2rad(0.3), q.shape)  # a filter's jitter
+    whole = movement_window(q, rate)
+    closing = movement_window(q, rate, closing_only=True)
+    clean = rest + a * (opened - rest) + b * (closed - opened)
+    distance = np.linalg.norm(clean, axis=1)
+    tenth = np.flatnonzero(distance > 0.1 * distance.max())[0] / rate  # the onset's definition
+    assert abs(whole.onset / rate - tenth) < 0.02
+    assert abs(whole.end / rate - 2.2) < 0.1
+    assert abs(closing.onset / rate - 1.6) < 0.05 and closing.end == whole.end
+
+
+def test_movement_postures_takes_n_frames_per_trial_and_skips_references():
+    rate = 100.0
+    frames = []
+    for trial, _label in ((1, "reference_flat"), (2, "sphere"), (3, "tripod")):
+        t = np.arange(400) / rate
+        q = np.outer(np.clip((t - 1.0) / 1.0, 0, 1), np.linspace(0.2, 0.8, 26))
+        frame = pd.DataFrame(q, columns=["wrist_flex", "wrist_dev", *INNER_HAND])
+        frame.insert(0, "time_s", t)
+        frame.insert(0, "frame", np.arange(400))
+        frame.insert(0, "trial", trial)
+        frame.insert(0, "session", 1)
+        frame.insert(0, "subject", "S1")
+        frames.append(frame)
+    angles = pd.concat(frames, ignore_index=True)
+    trials = pd.DataFrame(
+        {"subject": "S1", "session": 1, "trial": [1, 2, 3], "label": ["reference_flat", "sphere", "tripod"]}
+    )
+    postures = movement_postures(angles, trials, frames_per_movement=20, exclude_labels=("reference_flat",))
+    assert len(postures) == 40 and set(postures.label) == {"sphere", "tripod"}
+    assert list(postures.step[:20]) == list(range(20))
+    assert postures.frame.iloc[0] >= 100 and postures.frame.iloc[19] <= 215
+
+
+# --- references ---------------------------------------------------------------------------------------
+def test_cutkosky_references_load_inside_the_joint_limits():
+    from graspflow.hand.limits import limit_arrays
+
+    refs = load_references("cutkosky1989")
+    names = [e.name for e in refs.entries]
+    for expected in ("large_diameter", "medium_wrap", "tripod", "lateral_pinch", "thumb_index", "power_sphere"):
+        assert expected in names
+    lower, upper = limit_arrays(INNER_HAND)
+    matrix = refs.matrix()
+    assert matrix.shape == (len(names), 24)
+    assert np.all(matrix >= lower - 1e-9) and np.all(matrix <= upper + 1e-9)
+    assert "Cutkosky" in refs.source
+
+
+def test_reference_distance_is_measured_to_the_occupied_segment():
+    mean, basis = np.zeros(2), np.array([[1.0, 0.0]])
+    refs = np.array([[0.5, 0.3], [3.0, 0.0]])
+    d = distances_to_segment(refs, mean, basis, np.array([-1.0]), np.array([1.0]))
+    assert d == pytest.approx([0.3, 2.0])  # the second lies on the line, but beyond its postures

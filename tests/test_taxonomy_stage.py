@@ -1,0 +1,101 @@
+"""The taxonomy stage end to end on the virtual lab's grasp movements (glove-like joint angles through ingest)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from graspflow.io.artifacts import read_provenance, read_table
+from graspflow.lab.config import MocapLab
+from graspflow.lab.mocap import sample_subject, select_objects, simulate_session
+from stages.main import app
+from tests.conftest import write_yaml
+
+
+@pytest.fixture(scope="module")
+def lab_angles(tmp_path_factory) -> tuple:
+    """One lab subject, two sessions of the 57 objects: the generator's true joint angles as a glove file."""
+    from graspflow.hand.joints import GABICCINI26
+
+    root = tmp_path_factory.mktemp("taxonomy")
+    cfg = MocapLab(subjects=1, sessions=2, objects=57)
+    rng = np.random.default_rng(11)
+    subject = sample_subject("S1", cfg, rng)
+    truths = [simulate_session(subject, s, select_objects(57), cfg, rng).truth for s in (1, 2)]
+    truth = pd.concat(truths, ignore_index=True)
+    truth = truth[truth.phase != "reference"].copy()
+    truth["trial"] = truth["session"] * 100 + truth["trial"]  # one glove file: trials numbered across sessions
+    columns = ["subject", "trial", "time_s", "grasp_type", *GABICCINI26]
+    path = root / "glove.csv"
+    truth[columns].to_csv(path, index=False)
+    return root, path
+
+
+def _config(root, glove, extra: str = "") -> str:
+    from graspflow.hand.joints import GABICCINI26
+
+    mapping = ", ".join(f"{j}: {j}" for j in GABICCINI26)
+    return f"""
+run_dir: {root}/run
+ingest:
+  sources:
+    - {{kind: joint_angles, name: glove, path: {glove}, units: rad, columns: {{{mapping}}},
+       time_column: time_s, subject_column: subject, trial_column: trial, label_column: grasp_type}}
+taxonomy:
+  truth: lab
+{extra}"""
+
+
+def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
+    root, glove = lab_angles
+    config = write_yaml(root / "tax.yaml", _config(root, glove))
+    result = runner.invoke(app, ["run", str(config), "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    out = root / "run" / "taxonomy"
+    spaces = read_table(out / "eigenspaces.parquet")
+    scores = read_table(out / "scores.parquet").set_index("method")
+    assignments = read_table(out / "assignments.parquet")
+    # 114 grasp movements x 20 postures, every posture assigned or marked -1
+    assert len(assignments) == 114 * 20 and set(assignments.step) == set(range(20))
+    me = scores.loc["multiple_eigenspaces"]
+    assert me.homogeneity >= 0.9 and me.completeness >= 0.7  # the issue's bar, on true angles
+    assert me.kept_fraction >= 0.5
+    assert 8 <= len(spaces) <= 20 and set(spaces.dimension) <= {1, 2, 3}
+    # the eigenspaces are named after Cutkosky's types, and mostly after their own grasp type
+    assert spaces.name_matches_truth.mean() >= 0.75
+    # the baselines were run at the same number of clusters on the same postures
+    assert scores.loc["kmeans", "clusters"] == len(spaces) == scores.loc["gmm", "clusters"]
+    # each eigenspace's basis: a mean and orthonormal directions
+    basis = read_table(out / "eigenspace_basis.parquet")
+    from graspflow.taxonomy.postures import INNER_HAND
+
+    for (_, _), rows in basis.groupby(["subject", "eigenspace"]):
+        directions = rows[rows.vector != "mean"][list(INNER_HAND)].to_numpy()
+        assert np.allclose(directions @ directions.T, np.eye(len(directions)), atol=1e-9)
+    for figure in ("delta_histograms", "eigenspace_extremes", "eigenspace_sizes"):
+        assert (out / "figures" / f"{figure}.png").stat().st_size > 10_000
+    assert read_provenance(out / "eigenspaces.parquet")["stage"] == "taxonomy"
+    rerun = runner.invoke(app, ["run", str(config)])
+    assert "taxonomy: up to date" in rerun.stderr
+
+
+def test_taxonomy_without_joint_angles_says_which_stage_to_run(tmp_path, runner):
+    config = write_yaml(tmp_path / "c.yaml", f"run_dir: {tmp_path}/run\ntaxonomy: {{}}\n")
+    result = runner.invoke(app, ["run", str(config)])
+    assert result.exit_code == 2
+    line = result.stderr.strip().splitlines()[-1]
+    assert line.startswith("error: ") and "joint_angles.parquet: not found" in line and "ingest" in line
+    assert not (tmp_path / "run" / "taxonomy").exists() or not any((tmp_path / "run" / "taxonomy").iterdir())
+
+
+def test_unknown_reference_set_is_a_one_line_config_error(lab_angles, runner, tmp_path):
+    _root, glove = lab_angles
+    text = _config(tmp_path, glove).replace("  truth: lab\n", "  truth: lab\n  references: cutkosky1998\n")
+    config = write_yaml(tmp_path / "c.yaml", text)
+    result = runner.invoke(app, ["run", str(config)])
+    assert result.exit_code == 2
+    line = result.stderr.strip().splitlines()[-1]
+    assert line.startswith(f"error: {config}: taxonomy.references: ")
+    assert "'cutkosky1998' is neither a built-in set ['cutkosky1989'] nor a file" in line
+    assert not (tmp_path / "run").exists()
