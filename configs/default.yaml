@@ -29,3 +29,9 @@ taxonomy:
   frames_per_movement: 20
   window: closing
   truth: lab        # score the eigenspaces against the lab's grasp types and family dimensions
+decompose:
+  methods: [pca, ica, nmf, nmfsc, kmeans]
+  components: 5
+  postures: {selection: final}
+  temporal: {subject: icub, primitives: 3, clusters: 7}
+  multimodal: {path: ../data/lab/cups/multimodal.parquet}

@@ -1,11 +1,106 @@
-"""grasp-decompose: not built yet; the command exists so that scripts and docs can name it."""
+"""grasp-decompose: joint angles -> synergies (PCA, ICA, NMF, NMF-SC, k-means); robot demonstrations -> temporal
+synergies and a preshaping policy (seed 002); multimodal grasp samples -> seed 003's Tables 1 and 2."""
 
-from stages.common import not_built_app
+from __future__ import annotations
 
-app = not_built_app(
-    "decompose",
-    "Decompose stage: PCA, ICA, NMF, sparse NMF (Hoyer), k-means, temporal SVD synergies, multimodal prediction",
+import json
+
+import pyarrow.parquet as pq
+
+from graspflow.decompose import figures
+from graspflow.decompose.run import (
+    multimodal_tables,
+    posture_synergies,
+    select_postures,
+    temporal_synergies,
 )
+from graspflow.errors import ArtifactError, InputError
+from graspflow.hand.joints import ICUB9
+from graspflow.io.artifacts import artifact_path, read_table
+from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
+
+
+def _angles_path(config):
+    """keypoint_angles of fit; or joint_angles of fit (mocap) when fit runs, else of ingest (glove data)."""
+    source = config.decompose.postures.source
+    fit = config.stage_dir("fit")
+    if source == "keypoint_angles":
+        return artifact_path(fit, "keypoint_angles")
+    if config.fit is not None or artifact_path(fit, "joint_angles").is_file():
+        return artifact_path(fit, "joint_angles")
+    return artifact_path(config.stage_dir("ingest"), "joint_angles")
+
+
+def _inputs(config) -> list:
+    cfg = config.decompose
+    ingest = config.stage_dir("ingest")
+    paths = [_angles_path(config), artifact_path(ingest, "trials")]
+    if cfg.temporal is not None:
+        paths += [artifact_path(ingest, "joint_angles"), artifact_path(ingest, "tactile")]
+    if cfg.multimodal is not None:
+        paths.append(cfg.multimodal.path)
+    return list(dict.fromkeys(paths))
+
+
+def _multimodal_shapes(path) -> dict:
+    try:
+        block = json.loads(pq.read_schema(path).metadata[b"graspflow"])
+        return block["extra"]["shapes"]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{path}: no image shapes in its provenance (expected the lab's multimodal table)") from exc
+
+
+def run(ctx: StageContext) -> StageOutput:
+    cfg = ctx.config.decompose
+    seed = ctx.config.seed
+    angles_path = _angles_path(ctx.config)
+    trials_path = artifact_path(ctx.config.stage_dir("ingest"), "trials")
+    for path in (angles_path, trials_path):
+        if not path.is_file():
+            raise ArtifactError(f"{path}: not found", hint=f"run the {path.parent.name} stage first")
+    tables, summary, figs = {}, [], {}
+    keypoints = cfg.postures.source == "keypoint_angles"
+    X, joints = select_postures(read_table(angles_path), read_table(trials_path), cfg, keypoints)
+    result = posture_synergies(X, joints, cfg, seed)
+    tables.update(result.tables)
+    summary += result.summary
+    if "pca" in result.synergies:
+        figs["pca_cumulative_variance"] = figures.cumulative_variance(result.synergies["pca"])
+        figs["pca_posture_strips"] = figures.posture_strips(result.synergies["pca"], joints)
+    if "ica" in result.synergies:
+        figs["ica_posture_strips"] = figures.posture_strips(result.synergies["ica"], joints, components=3)
+    if cfg.temporal is not None:
+        ingest = ctx.config.stage_dir("ingest")
+        tactile_path = artifact_path(ingest, "tactile")
+        tactile = read_table(tactile_path) if tactile_path.is_file() else None
+        temporal = temporal_synergies(
+            read_table(artifact_path(ingest, "joint_angles")), tactile, cfg.temporal, ICUB9, seed
+        )
+        tables.update(temporal.tables)
+        summary += temporal.summary
+        figs["temporal_rmse"] = figures.rmse_heatmap(temporal.temporal["rmse"], ICUB9)
+        figs["temporal_policy_splines"] = figures.policy_splines(temporal.temporal)
+    if cfg.multimodal is not None:
+        path = cfg.multimodal.path
+        frame = read_table(path)
+        multimodal = multimodal_tables(
+            frame, _multimodal_shapes(path), cfg.multimodal, seed, ctx.progress("multimodal fits")
+        )
+        tables.update(multimodal.tables)
+        summary += multimodal.summary
+        figs["multimodal_table1"] = figures.multimodal_bars(multimodal.tables["multimodal_table1"].frame)
+    return StageOutput(tables, summary, figs)
+
+
+STAGE = StageSpec(name="decompose", code_version="1", input_files=_inputs, run=run)
+
+HELP = (
+    "Decompose joint angles into synergies: PCA and ICA (seed 001), NMF, NMF with sparseness constraints (Hoyer) "
+    "and k-means prototypes; robot demonstrations into temporal synergies and a preshaping policy (seed 002); "
+    "multimodal grasp samples into seed 003's Tables 1 and 2. Reads <run_dir>/fit and ingest artifacts, writes "
+    "<run_dir>/decompose/synergies, pca_variance, temporal_*, multimodal_table1/2 and figures."
+)
+app = single_stage_app(STAGE, HELP)
 
 
 def main() -> None:

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from stages import fit, ingest, taxonomy
+from stages import decompose, fit, ingest, taxonomy
 from stages.common import StageSpec
 
 ORDER: tuple[str, ...] = ("ingest", "fit", "decompose", "taxonomy", "map", "simulate")
-BUILT: dict[str, StageSpec] = {spec.name: spec for spec in (ingest.STAGE, fit.STAGE, taxonomy.STAGE)}
+BUILT: dict[str, StageSpec] = {spec.name: spec for spec in (ingest.STAGE, fit.STAGE, decompose.STAGE, taxonomy.STAGE)}

@@ -23,7 +23,9 @@ BAD_CONFIGS = [
         r"ingest\.sources\[0\]\.pth: unknown key 'pth' \(hint: did you mean 'path'\?\)",
     ),
     ("ingest:\n  sorces: []\n", r"ingest\.sorces: unknown key 'sorces' \(hint: did you mean 'sources'\?\)"),
-    ("decompose: {}\n", r"decompose: unknown key 'decompose'"),
+    ("simulate: {}\n", r"simulate: unknown key 'simulate'"),
+    ("taxonomy:\n  windw: closing\n", r"taxonomy\.windw: unknown key 'windw' \(hint: did you mean 'window'\?\)"),
+    ("decompose:\n  methods: [pca, lda]\n", r"decompose\.methods\[1\]: .*'pca'"),
     ("ingest:\n  sources:\n    - kind: c4d\n      path: rec.tsv\n", r"ingest\.sources\[0\]: .*'c4d'.*'c3d'"),
     (
         "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: nothere.tsv\n",

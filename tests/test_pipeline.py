@@ -103,7 +103,7 @@ def test_inspect_prints_schema_rows_and_provenance(project, runner, monkeypatch)
     assert prov["columns"]["hand_top_x"]["unit"] == "m"
 
 
-@pytest.mark.parametrize("stage", ["decompose", "map", "simulate"])
+@pytest.mark.parametrize("stage", ["map", "simulate"])
 def test_stages_not_built_yet_exit_2_with_a_clear_line(stage, tmp_path):
     exe = __import__("pathlib").Path(sys.executable).parent / f"grasp-{stage}"
     (tmp_path / "c.yaml").write_text("{}\n")

@@ -10,6 +10,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from graspflow.config.types import ResolvedPath, StrictModel
+from graspflow.decompose.config import DecomposeConfig
 from graspflow.errors import ConfigError
 from graspflow.fit.config import FitConfig
 from graspflow.ingest.config import SEGMENTATION_KINDS, SOURCE_KINDS, IngestConfig
@@ -28,6 +29,7 @@ class GraspflowConfig(StrictModel):
     lab: LabConfig | None = Field(None, description="the virtual lab that generates the default data")
     ingest: IngestConfig | None = None
     fit: FitConfig | None = None
+    decompose: DecomposeConfig | None = None
     taxonomy: TaxonomyConfig | None = None
 
     # Set by load_config, not by the YAML file.

@@ -33,7 +33,7 @@ def closing_postures(
     s = minimum_jerk(np.linspace(0.0, 1.0, frames))[:, None]
     offset = np.deg2rad(rng.normal(0.0, 3.0, len(GABICCINI26)))  # one subject
     blocks, labels = [], []
-    for k in range(movements):
+    for _ in range(movements):
         obj = OBJECTS[rng.integers(len(OBJECTS))]
         kind = grasp_type(obj.grasp_type)
         coords = family_coordinates(obj, rng)

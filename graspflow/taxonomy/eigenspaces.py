@@ -282,7 +282,6 @@ def reduce_datapoints(spaces: list[Eigenspace], X: np.ndarray, limits: Threshold
     changed eigenspaces are refitted and lowered in dimension while rho stays under rho_th2."""
     if not spaces:
         return spaces
-    owner = np.concatenate([np.full(s.size, j) for j, s in enumerate(spaces)])
     point = np.concatenate([s.members for s in spaces])
     error = np.concatenate([reconstruction_errors(X, s, s.members) for s in spaces])
     order = np.lexsort((error, point))

@@ -1,0 +1,58 @@
+"""The ``decompose:`` config section."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, PositiveFloat, PositiveInt
+
+from graspflow.config.types import ExistingFile, StrictModel
+
+Method = Literal["pca", "ica", "nmf", "nmfsc", "kmeans"]
+
+
+class PostureSelection(StrictModel):
+    source: Literal["auto", "joint_angles", "keypoint_angles"] = Field(
+        "auto", description="joint_angles (fit's, or ingest's without a fit stage), or fit's keypoint_angles"
+    )
+    selection: Literal["final", "movement", "all"] = Field(
+        "final", description="final posture of each grasp, N frames per grasp movement (seed 000), or all frames"
+    )
+    frames_per_movement: PositiveInt = 20
+    exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
+    per_subject: bool = Field(False, description="one decomposition per subject instead of pooled")
+
+
+class TemporalConfig(StrictModel):
+    """Seed 002 on robot demonstrations ingested as joint_angles + tactile."""
+
+    subject: str = Field("icub", description="the subject id of the demonstrations in the ingest tables")
+    contact_threshold: float = Field(10.0, ge=0.0, description="fingertip contact value that counts as touching")
+    savgol_order: PositiveInt = 3
+    savgol_frame: PositiveInt = 9
+    primitives: PositiveInt = Field(3, description="primitives of the merged preshaping policy")
+    clusters: PositiveInt | None = Field(7, description="K-Means milestones (seed 002: 7); null: from the longest")
+    policy_samples: PositiveInt = 100
+
+
+class MultimodalConfig(StrictModel):
+    """Seed 003 on a multimodal table (the lab's cups, or a file of the same columns)."""
+
+    path: ExistingFile
+    methods: list[Literal["kmeans", "pca", "nmf", "nmfsc"]] = Field(["kmeans", "pca", "nmf", "nmfsc"])
+    components: list[PositiveInt | Literal["all"]] = Field([50, 100, 150, 200, 250, "all"])
+    predict_components: list[PositiveInt] = Field([150, 250], description="Table 2 is computed for these")
+    max_iter: PositiveInt = Field(100, description="NMF and NMF-SC iterations")
+    sparseness: float = Field(0.7, ge=0.0, lt=1.0, description="NMF-SC: Hoyer sparseness of the encodings")
+    weights: Literal["balanced"] | dict[str, PositiveFloat] = "balanced"
+
+
+class DecomposeConfig(StrictModel):
+    methods: list[Method] = Field(
+        ["pca", "ica", "nmf", "nmfsc", "kmeans"], description="decompositions of joint angles"
+    )
+    components: PositiveInt = Field(5, description="components per method on joint angles")
+    nmfsc_sparseness: float = Field(0.5, ge=0.0, lt=1.0, description="Hoyer sparseness of NMF-SC synergies")
+    postures: PostureSelection = PostureSelection()
+    temporal: TemporalConfig | None = None
+    multimodal: MultimodalConfig | None = None

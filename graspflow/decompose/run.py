@@ -1,0 +1,262 @@
+"""The decompose stage's work: postures -> synergies per method; demonstrations -> temporal synergies;
+multimodal samples -> seed 003's Tables 1 and 2."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from graspflow.decompose import multimodal as mm
+from graspflow.decompose.config import DecomposeConfig, MultimodalConfig, TemporalConfig
+from graspflow.decompose.synergies import (
+    Synergies,
+    ica_synergies,
+    kmeans_prototypes,
+    nmf_synergies,
+    pca_synergies,
+)
+from graspflow.decompose.temporal import merge_demonstrations, preprocess, rmse_by_primitives
+from graspflow.errors import InputError
+from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26
+from graspflow.hand.limits import limit_arrays
+from graspflow.io.artifacts import Column, Table
+from graspflow.taxonomy.postures import movement_postures
+
+INNER_HAND = tuple(j for j in GABICCINI26 if not j.startswith("wrist_"))
+
+
+@dataclass
+class DecomposeResult:
+    tables: dict[str, Table] = field(default_factory=dict)
+    summary: list[str] = field(default_factory=list)
+    synergies: dict[str, Synergies] = field(default_factory=dict)
+    joints: tuple[str, ...] = ()
+    temporal: dict = field(default_factory=dict)
+
+
+def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: DecomposeConfig, keypoints: bool):
+    """The posture matrix the synergy methods see, with its joint names."""
+    if keypoints:  # ContactPose: one static posture per grasp already
+        joints = tuple(j for j in CONTACTPOSE23 if j in angles.columns)
+        return angles[list(joints)].dropna().to_numpy(dtype=float), joints
+    selection = cfg.postures
+    joints = INNER_HAND
+    if selection.selection == "all":
+        frame = angles
+        if trials is not None and "label" in trials.columns:
+            keep = trials[~trials["label"].isin(selection.exclude_labels)][["subject", "session", "trial"]]
+            frame = angles.merge(keep, on=["subject", "session", "trial"])
+        X = frame[list(joints)].dropna().to_numpy(dtype=float)
+    else:
+        postures = movement_postures(
+            angles,
+            trials,
+            frames_per_movement=selection.frames_per_movement,
+            exclude_labels=tuple(selection.exclude_labels),
+        )
+        if selection.selection == "final":
+            postures = postures[postures["step"] == selection.frames_per_movement - 1]
+        X = postures[list(joints)].to_numpy(dtype=float)
+    if len(X) < 3:
+        raise InputError(f"decompose: only {len(X)} postures to decompose")
+    return X, joints
+
+
+def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConfig, seed: int) -> DecomposeResult:
+    lower, upper = limit_arrays(joints)
+    result = DecomposeResult(joints=joints)
+    for method in cfg.methods:
+        k = cfg.components
+        if method == "pca":
+            syn = pca_synergies(X, max(k, min(X.shape)))  # all PCs: Fig. 2 needs the full cumulative curve
+            syn_k = syn
+        elif method == "ica":
+            syn = syn_k = ica_synergies(X, k, lower, upper, seed)
+        elif method == "nmf":
+            syn = syn_k = nmf_synergies(X, k, lower, seed)
+        elif method == "nmfsc":
+            syn = syn_k = nmf_synergies(X, k, lower, seed, sparse=cfg.nmfsc_sparseness)
+        else:
+            syn = syn_k = kmeans_prototypes(X, k, seed)
+        result.synergies[method] = syn_k
+        recon = syn.reconstruct(k if method == "pca" else None)
+        rmse = float(np.rad2deg(np.sqrt(np.mean((recon - X) ** 2))))
+        used = k if method == "pca" else len(syn.components)
+        line = f"{method}: {used} components on {len(X)} postures, reconstruction RMSE {rmse:.2f} deg"
+        if method == "pca":
+            cum = syn.extra["cumulative_variance_ratio"]
+            line += f"; PC1 {cum[0]:.0%}, PC1+2 {cum[1]:.0%} of the variance"
+        if method == "ica":
+            line += "; kurtosis " + ", ".join(f"{v:.1f}" for v in syn.extra["kurtosis"])
+        if method == "nmfsc":
+            line += "; sparseness " + ", ".join(f"{v:.3f}" for v in syn.extra["sparseness"])
+        result.summary.append(line)
+    rows = []
+    for method, syn in result.synergies.items():
+        for c, vector in enumerate(syn.components):
+            row = {"method": method, "component": c + 1, "coefficient_min": syn.coefficient_range[c, 0]}
+            row["coefficient_max"] = syn.coefficient_range[c, 1]
+            for key, values in syn.extra.items():
+                row[key] = float(values[c])
+            row.update(dict(zip(joints, vector, strict=True)))
+            rows.append(row)
+        rows.append(
+            {"method": method, "component": 0, **dict(zip(joints, syn.mean, strict=True))}
+        )  # component 0: the posture the components are added to
+    result.tables["synergies"] = Table(
+        pd.DataFrame(rows),
+        {
+            "component": Column("", "1..k; 0 is the mean (or offset) posture the components are added to"),
+            "coefficient_min": Column("", "smallest meaningful coefficient (PCA: -2 sd; ICA: joint limits)"),
+            "coefficient_max": Column("", "largest meaningful coefficient"),
+            "explained_variance_ratio": Column("", "PCA: fraction of the variance"),
+            "kurtosis": Column("", "ICA: excess kurtosis of the source (the ranking)"),
+            "sparseness": Column("", "NMF/NMF-SC: Hoyer sparseness of the component"),
+            **{j: Column("rad", "component (or mean) in joint space") for j in joints},
+        },
+    )
+    if "pca" in result.synergies:
+        syn = result.synergies["pca"]
+        ratio = syn.extra["explained_variance_ratio"]
+        result.tables["pca_variance"] = Table(
+            pd.DataFrame(
+                {
+                    "component": np.arange(1, len(ratio) + 1),
+                    "explained_variance_ratio": ratio,
+                    "cumulative_variance_ratio": np.cumsum(ratio),
+                    "rmse_with_k": [
+                        float(np.sqrt(np.mean((syn.reconstruct(k) - X) ** 2))) for k in range(1, len(ratio) + 1)
+                    ],
+                }
+            ),
+            {"rmse_with_k": Column("rad", "RMS reconstruction error with the first k PCs")},
+        )
+    return result
+
+
+def temporal_synergies(
+    angles: pd.DataFrame, tactile: pd.DataFrame | None, cfg: TemporalConfig, joints: tuple[str, ...], seed: int
+) -> DecomposeResult:
+    """Seed 002 per demonstration (RMSE by k) and merged (policy) for the subject ``cfg.subject``."""
+    demos = angles[angles["subject"] == cfg.subject]
+    if demos.empty:
+        raise InputError(f"decompose: temporal: no joint angles of subject {cfg.subject!r}")
+    result = DecomposeResult(joints=joints)
+    matrices, rmse_rows = [], []
+    contact_columns = [] if tactile is None else [c for c in tactile.columns if c.endswith("_contact")]
+    for (session, trial), frame in demos.groupby(["session", "trial"], sort=True):
+        frame = frame.sort_values("frame")
+        contact = None
+        if contact_columns:
+            touch = tactile[(tactile.subject == cfg.subject) & (tactile.session == session) & (tactile.trial == trial)]
+            touch = touch.sort_values("frame")
+            if len(touch) == len(frame):
+                contact = touch[contact_columns].to_numpy().max(axis=1) > cfg.contact_threshold
+        J = preprocess(
+            np.rad2deg(frame[list(joints)].to_numpy(dtype=float)), contact, cfg.savgol_order, cfg.savgol_frame
+        )
+        matrices.append(J)
+        R = rmse_by_primitives(J)
+        for k in range(R.shape[0]):
+            for j, joint in enumerate(joints):
+                rmse_rows.append(
+                    {"session": session, "trial": trial, "primitives": k + 1, "joint": joint, "rmse_deg": R[k, j]}
+                )
+    rmse = pd.DataFrame(rmse_rows)
+    scale = max(float(np.abs(J).max()) for J in matrices)  # normalised to the largest joint value of all trials
+    rmse["rmse_percent"] = 100.0 * rmse["rmse_deg"] / scale
+    worst = rmse.groupby("primitives")["rmse_percent"].max()
+    result.summary.append(
+        f"temporal ({cfg.subject}): {len(matrices)} demonstrations of {min(J.shape[1] for J in matrices)}-"
+        f"{max(J.shape[1] for J in matrices)} samples; max RMSE "
+        + ", ".join(f"{worst[k]:.1f} % with {k}" for k in (1, 2, 3) if k in worst)
+        + " primitives (seed 002: 11.6 % with 2, 9.5 % with 3)"
+    )
+    policy, samples, owner = merge_demonstrations(matrices, cfg.primitives, joints, cfg.clusters, seed)
+    t = np.linspace(0.0, 1.0, cfg.policy_samples)
+    trajectory = np.deg2rad(policy.trajectory(t))
+    policy_frame = pd.DataFrame(trajectory, columns=list(joints))
+    policy_frame.insert(0, "t", t)
+    milestones = pd.DataFrame(policy.milestones_v, columns=[f"v{i + 1}" for i in range(policy.milestones_v.shape[1])])
+    milestones.insert(0, "t", policy.milestones_t)
+    eigen = pd.DataFrame(policy.eigenpostures.T, columns=list(joints))
+    eigen.insert(0, "significance", policy.significance)
+    eigen.insert(0, "primitive", np.arange(1, len(policy.significance) + 1))
+    result.tables.update(
+        {
+            "temporal_rmse": Table(
+                rmse,
+                {
+                    "rmse_deg": Column("deg", "seed 002 Eq. 2 for this joint, demonstration and number of primitives"),
+                    "rmse_percent": Column("%", "rmse_deg over the largest joint value of all demonstrations"),
+                },
+            ),
+            "temporal_policy": Table(
+                policy_frame,
+                {
+                    "t": Column("", "normalised time of the preshaping policy (0 start, 1 end)"),
+                    **{j: Column("rad") for j in joints},
+                },
+            ),
+            "temporal_milestones": Table(milestones, {"t": Column("", "normalised time of the K-Means milestone")}),
+            "temporal_primitives": Table(eigen, {"significance": Column("deg", "singular value of the primitive")}),
+        }
+    )
+    result.temporal = {"rmse": rmse, "samples": samples, "owner": owner, "policy": policy, "matrices": matrices}
+    return result
+
+
+def multimodal_tables(frame: pd.DataFrame, shapes: dict, cfg: MultimodalConfig, seed: int, progress) -> DecomposeResult:
+    train = (frame["split"] == "train").to_numpy()
+    data = mm.stack_modalities(frame, shapes, cfg.weights, train)
+    table1, table2 = mm.sweep(
+        data,
+        tuple(cfg.methods),
+        tuple(cfg.components),
+        predict_components=tuple(cfg.predict_components),
+        seed=seed,
+        max_iter=cfg.max_iter,
+        sparseness=cfg.sparseness,
+        progress=progress,
+    )
+    for split in ("train", "test"):
+        paper = []
+        for _, row in table1.iterrows():
+            values = mm.PAPER_TABLE1[split].get(row["method"])
+            column = (
+                mm.PAPER_TABLE1_COMPONENTS.index(row["components"])
+                if row["components"] in mm.PAPER_TABLE1_COMPONENTS
+                else None
+            )
+            paper.append(values[column] / 1000.0 if values is not None and column is not None else np.nan)
+        table1[f"paper_nmse_{split}"] = paper
+    result = DecomposeResult()
+    result.tables["multimodal_table1"] = Table(
+        table1,
+        {
+            "nmse_train": Column("", "seed 003 Eq. 1 on the training objects (encodings from all modalities)"),
+            "nmse_test": Column("", "seed 003 Eq. 1 on the held-out objects"),
+            "paper_nmse_train": Column("", "seed 003 Table 1a (its cups, its split)"),
+            "paper_nmse_test": Column("", "seed 003 Table 1b"),
+        },
+    )
+    if len(table2):
+        result.tables["multimodal_table2"] = Table(
+            table2,
+            {
+                "nmse_all_train": Column("", "all modalities reconstructed from the measured ones (Table 2a)"),
+                "nmse_measured_train": Column("", "measured modalities only (Table 2b)"),
+                "contact_error_px_train": Column("px", "mean distance of contact-area centroids (Table 2c, E_m)"),
+                "fingertip_error_mm_train": Column("mm", "mean fingertip marker error (Table 2d, E_t)"),
+            },
+        )
+    best = table1.loc[table1["nmse_test"].idxmin()]
+    result.summary.append(
+        f"multimodal: {int(train.sum())} training / {int((~train).sum())} test samples of "
+        f"{frame.loc[train, 'object'].nunique()} / {frame.loc[~train, 'object'].nunique()} objects, "
+        f"{data.X.shape[1]} features; lowest test NMSE {best['nmse_test'] * 1000:.1f}e-3 "
+        f"({best['method']}, {best['components']} components)"
+    )
+    return result

@@ -1,0 +1,110 @@
+"""Temporal synergies of kinaesthetic demonstrations (seed 002, section II-B).
+
+Per demonstration: drop the stationary samples before the first and after the last fingertip contact,
+smooth each joint with a 3rd-order Savitzky-Golay filter of frame 9, and decompose the N x M joint
+matrix J = U S V^T (Eq. 1): U eigenpostures, S their significance, V the temporal modulation vectors.
+RMSE_i^(k) (Eq. 2) measures each joint's reconstruction with k primitives. To merge demonstrations,
+the SVD of their concatenated matrices gives common eigenpostures; each demonstration's modulation
+samples (time, v_i) are clustered with K-Means (K from the longest demonstration, 7 by default) and
+cubic splines through the centroids (the milestones) give one modulation curve per primitive; the
+preshaping policy is then J(t) = U_k S_k v_k(t)^T.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.signal import savgol_filter
+from sklearn.cluster import KMeans
+
+
+def active_samples(contact: np.ndarray) -> slice:
+    """From the first to the last sample with any fingertip contact (all when none is recorded)."""
+    touching = np.flatnonzero(np.asarray(contact, dtype=bool))
+    if len(touching) == 0:
+        return slice(0, len(contact))
+    return slice(int(touching[0]), int(touching[-1]) + 1)
+
+
+def preprocess(joints: np.ndarray, contact: np.ndarray | None, order: int = 3, frame: int = 9) -> np.ndarray:
+    """Stationary samples removed, then Savitzky-Golay (order 3, frame 9): the N x M matrix J."""
+    joints = np.asarray(joints, dtype=float)
+    if contact is not None:
+        joints = joints[active_samples(contact)]
+    if len(joints) >= frame:
+        joints = savgol_filter(joints, frame, order, axis=0)
+    return joints.T  # N joints x M samples, as the paper writes J
+
+
+def rmse_by_primitives(J: np.ndarray) -> np.ndarray:
+    """RMSE_i^(k) of Eq. 2 per joint (rows k = 1..N, columns joints): sqrt(sum_t (U_k S_k V_k^T - J)^2 / M)."""
+    U, S, Vt = np.linalg.svd(J, full_matrices=False)
+    n, m = J.shape
+    out = np.zeros((n, n))  # k beyond the rank (fewer samples than joints) reconstructs exactly
+    for k in range(1, len(S) + 1):
+        approx = (U[:, :k] * S[:k]) @ Vt[:k]
+        out[k - 1] = np.sqrt(np.sum((approx - J) ** 2, axis=1) / m)
+    return out
+
+
+@dataclass(frozen=True)
+class PreshapePolicy:
+    """Joint trajectories from k primitives: J(t) = U_k S_k v(t)^T, with v(t) the milestone splines."""
+
+    eigenpostures: np.ndarray  # (N, k) columns of U
+    significance: np.ndarray  # (k,)
+    milestones_t: np.ndarray  # (K,) normalised time in [0, 1]
+    milestones_v: np.ndarray  # (K, k) modulation values at the milestones
+    joint_names: tuple[str, ...]
+
+    def modulation(self, t: np.ndarray) -> np.ndarray:
+        return CubicSpline(self.milestones_t, self.milestones_v, axis=0)(t)
+
+    def trajectory(self, t: np.ndarray) -> np.ndarray:
+        """Joint values (len(t), N) at normalised times t."""
+        return (self.modulation(t) * self.significance) @ self.eigenpostures.T
+
+
+def merge_demonstrations(
+    matrices: list[np.ndarray], k: int, joint_names: tuple[str, ...], clusters: int | None = 7, seed: int = 0
+) -> tuple[PreshapePolicy, np.ndarray, np.ndarray]:
+    """SVD of the concatenated demonstrations, K-Means milestones of the modulation vectors, cubic splines.
+
+    Each sample of each demonstration becomes a point (normalised time, v_1..v_k) in the space of the
+    common primitives; K-Means finds ``clusters`` centroids of these points (default 7, seed 002's
+    choice from its longest demonstration; ``None`` takes the longest demonstration's length / 20).
+    Returns the policy, the modulation samples and their demonstration index (for the figure).
+    """
+    J = np.hstack(matrices)
+    U, S, Vt = np.linalg.svd(J, full_matrices=False)
+    k = min(k, len(S))
+    times, values, owner, start = [], [], [], 0
+    for d, M in enumerate(matrices):
+        width = M.shape[1]
+        times.append(np.linspace(0.0, 1.0, width))
+        values.append(Vt[:k, start : start + width].T)
+        owner.append(np.full(width, d))
+        start += width
+    t, v, owner = np.concatenate(times), np.vstack(values), np.concatenate(owner)
+    if clusters is None:
+        clusters = max(4, max(M.shape[1] for M in matrices) // 20)
+    # Time is a coordinate of the clustering, scaled to the modulation values' spread, so that
+    # milestones follow the movement instead of mixing its beginning and end.
+    scale = float(np.std(v)) or 1.0
+    points = np.column_stack([t * scale * 3.0, v])
+    model = KMeans(n_clusters=clusters, n_init=10, random_state=seed).fit(points)
+    order = np.argsort(model.cluster_centers_[:, 0])
+    centres = model.cluster_centers_[order]
+    mt = centres[:, 0] / (scale * 3.0)
+    mv = centres[:, 1:]
+    # The policy starts and ends where the demonstrations do.
+    first = v[t == 0].mean(axis=0)
+    last = v[t == 1].mean(axis=0)
+    mt = np.r_[0.0, mt[(mt > 1e-6) & (mt < 1 - 1e-6)], 1.0]
+    mv = np.vstack(
+        [first, mv[(centres[:, 0] / (scale * 3.0) > 1e-6) & (centres[:, 0] / (scale * 3.0) < 1 - 1e-6)], last]
+    )
+    policy = PreshapePolicy(U[:, :k], S[:k], mt, mv, joint_names)
+    return policy, np.column_stack([t, v]), owner
