@@ -53,15 +53,16 @@ def eigenspace_extremes(subjects: list[SubjectTaxonomy], per_subject: int = 6):
         ax.text(0.5, 0.5, "no 1-D eigenspace", ha="center", va="center")
         ax.set_axis_off()
         return fig
-    fig = plt.figure(figsize=(4.4, 2.0 * len(picks)))
-    for row, (s, j) in enumerate(picks):
+    pairs_per_row = 3
+    rows = -(-len(picks) // pairs_per_row)
+    fig = plt.figure(figsize=(4.0 * pairs_per_row, 2.1 * rows))
+    for index, (s, j) in enumerate(picks):
         low, high = s.coordinate_ranges[j]
         ends = s.model.means_[j] + np.array([[low[0]], [high[0]]]) @ s.model.bases_[j]
         points = hand_keypoints(ends, INNER_HAND)
         for col in range(2):
-            ax = fig.add_subplot(len(picks), 2, 2 * row + col + 1, projection="3d")
-            which = "one end" if col == 0 else "other end"
-            title = f"{s.subject} E{j} ({s.names[j]}, n={len(s.model.members_[j])}): {which}" if col == 0 else which
+            ax = fig.add_subplot(rows, 2 * pairs_per_row, 2 * index + col + 1, projection="3d")
+            title = f"{s.subject} E{j} {s.names[j]} (n={len(s.model.members_[j])})" if col == 0 else "other end"
             draw_hand(ax, points[col], title=title)
     fig.tight_layout()
     return fig
