@@ -11,3 +11,12 @@ ingest:
       index: ../../shared/data/contactpose/datapoints.json
     - kind: icub_grasp
       path: ../../shared/data/icub_grasp/iCubGraspDataset
+fit:
+  layout: dfki_qualisys13
+  reference_label: null
+  calibration: {frames: 40}
+decompose:
+  methods: [pca, ica]             # seed 001 on the ContactPose hands (few: 3 grasps)
+  components: 3
+  postures: {source: keypoint_angles}
+  temporal: {subject: icub, primitives: 3, clusters: 7}   # seed 002 on the iCub Grasp Dataset

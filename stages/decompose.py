@@ -34,7 +34,7 @@ def _angles_path(config):
 def _inputs(config) -> list:
     cfg = config.decompose
     ingest = config.stage_dir("ingest")
-    paths = [_angles_path(config), artifact_path(ingest, "trials")]
+    paths = ([_angles_path(config)] if cfg.methods else []) + [artifact_path(ingest, "trials")]
     if cfg.temporal is not None:
         paths += [artifact_path(ingest, "joint_angles"), artifact_path(ingest, "tactile")]
     if cfg.multimodal is not None:
@@ -55,27 +55,28 @@ def run(ctx: StageContext) -> StageOutput:
     seed = ctx.config.seed
     angles_path = _angles_path(ctx.config)
     trials_path = artifact_path(ctx.config.stage_dir("ingest"), "trials")
-    for path in (angles_path, trials_path):
+    for path in (angles_path, trials_path) if cfg.methods else (trials_path,):
         if not path.is_file():
             raise ArtifactError(f"{path}: not found", hint=f"run the {path.parent.name} stage first")
     tables, summary, figs = {}, [], {}
-    keypoints = cfg.postures.source == "keypoint_angles"
-    X, joints = select_postures(read_table(angles_path), read_table(trials_path), cfg, keypoints)
-    result = posture_synergies(X, joints, cfg, seed)
-    tables.update(result.tables)
-    summary += result.summary
-    if "pca" in result.synergies:
-        figs["pca_cumulative_variance"] = figures.cumulative_variance(result.synergies["pca"])
-        figs["pca_posture_strips"] = figures.posture_strips(result.synergies["pca"], joints)
-    if "ica" in result.synergies:
-        figs["ica_posture_strips"] = figures.posture_strips(result.synergies["ica"], joints, components=3)
+    if cfg.methods:
+        keypoints = cfg.postures.source == "keypoint_angles"
+        X, joints = select_postures(read_table(angles_path), read_table(trials_path), cfg, keypoints)
+        result = posture_synergies(X, joints, cfg, seed)
+        tables.update(result.tables)
+        summary += result.summary
+        if "pca" in result.synergies:
+            figs["pca_cumulative_variance"] = figures.cumulative_variance(result.synergies["pca"])
+            figs["pca_posture_strips"] = figures.posture_strips(result.synergies["pca"], joints)
+        if "ica" in result.synergies:
+            figs["ica_posture_strips"] = figures.posture_strips(result.synergies["ica"], joints, components=3)
     if cfg.temporal is not None:
         ingest = ctx.config.stage_dir("ingest")
         tactile_path = artifact_path(ingest, "tactile")
         tactile = read_table(tactile_path) if tactile_path.is_file() else None
-        temporal = temporal_synergies(
-            read_table(artifact_path(ingest, "joint_angles")), tactile, cfg.temporal, ICUB9, seed
-        )
+        demonstrations = read_table(artifact_path(ingest, "joint_angles"))
+        trials = read_table(trials_path)
+        temporal = temporal_synergies(demonstrations, tactile, cfg.temporal, ICUB9, seed, trials)
         tables.update(temporal.tables)
         summary += temporal.summary
         figs["temporal_rmse"] = figures.rmse_heatmap(temporal.temporal["rmse"], ICUB9)
@@ -92,7 +93,7 @@ def run(ctx: StageContext) -> StageOutput:
     return StageOutput(tables, summary, figs)
 
 
-STAGE = StageSpec(name="decompose", code_version="1", input_files=_inputs, run=run)
+STAGE = StageSpec(name="decompose", code_version="2", input_files=_inputs, run=run)
 
 HELP = (
     "Decompose joint angles into synergies: PCA and ICA (seed 001), NMF, NMF with sparseness constraints (Hoyer) "

@@ -68,7 +68,7 @@ def test_decompose_stage_writes_every_method_and_both_papers_tables(project, run
     # the lab's demonstrations are built from 3 primitives: three reconstruct them to the noise
     assert rmse[rmse.primitives == 3].rmse_deg.max() < 1.0 < rmse[rmse.primitives == 1].rmse_deg.max()
     policy = read_table(out / "temporal_policy.parquet")
-    assert len(policy) == 100 and policy.t.iloc[0] == 0.0 and policy.t.iloc[-1] == 1.0
+    assert len(policy) == 100 * policy.object.nunique() and policy.t.iloc[0] == 0.0 and policy.t.iloc[-1] == 1.0
     table1 = read_table(out / "multimodal_table1.parquet").set_index(["method", "components"])
     assert set(table1.index.get_level_values(0)) == {"kmeans", "pca", "nmf", "nmfsc"}
     assert table1.loc[("pca", "all"), "nmse_train"] < 1e-12

@@ -144,3 +144,31 @@ fit:
     keypoints = read_table(out / "keypoint_angles.parquet")
     assert len(keypoints) == 5
     assert (keypoints["residual_rms_m"] < 0.005).all()  # <= 5 mm per ContactPose hand
+
+
+def test_temporal_synergies_of_the_real_icub_recordings(shared_data, tmp_path, runner):
+    """Seed 002 on the iCub Grasp Dataset's book grasps through ingest and grasp-decompose."""
+    config = tmp_path / "icub.yaml"
+    config.write_text(f"""
+run_dir: {tmp_path / "run"}
+ingest:
+  sources:
+    - {{kind: icub_grasp, path: {shared_data}/icub_grasp/iCubGraspDataset, objects: [book]}}
+decompose:
+  methods: []
+  temporal: {{subject: icub, primitives: 3, clusters: 7}}
+""")
+    result = runner.invoke(app, ["run", str(config), "-q"])
+    assert result.exit_code == 0, result.output
+    out = tmp_path / "run" / "decompose"
+    rmse = read_table(out / "temporal_rmse.parquet")
+    assert rmse.trial.nunique() == 20 and set(rmse.primitives) == set(range(1, 10))
+    worst = rmse.groupby("primitives").rmse_percent.max()
+    # seed 002 (its cuboid): 11.6 % with 2 primitives, 9.5 % with 3; these shorter recordings need less
+    assert worst[2] < 11.6 and worst[3] < 9.5 and worst[1] > worst[2] > worst[3]
+    policy = read_table(out / "temporal_policy.parquet")
+    assert len(policy) == 100 and set(policy.object) == {"book"}
+    assert np.isfinite(policy.drop(columns=["object", "t"]).to_numpy(dtype=float)).all()
+    assert (out / "figures" / "temporal_rmse.png").is_file() and (
+        out / "figures" / "temporal_policy_splines.png"
+    ).is_file()

@@ -105,18 +105,17 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
         rows.append(
             {"method": method, "component": 0, **dict(zip(joints, syn.mean, strict=True))}
         )  # component 0: the posture the components are added to
-    result.tables["synergies"] = Table(
-        pd.DataFrame(rows),
-        {
-            "component": Column("", "1..k; 0 is the mean (or offset) posture the components are added to"),
-            "coefficient_min": Column("", "smallest meaningful coefficient (PCA: -2 sd; ICA: joint limits)"),
-            "coefficient_max": Column("", "largest meaningful coefficient"),
-            "explained_variance_ratio": Column("", "PCA: fraction of the variance"),
-            "kurtosis": Column("", "ICA: excess kurtosis of the source (the ranking)"),
-            "sparseness": Column("", "NMF/NMF-SC: Hoyer sparseness of the component"),
-            **{j: Column("rad", "component (or mean) in joint space") for j in joints},
-        },
-    )
+    frame = pd.DataFrame(rows)
+    described = {
+        "component": Column("", "1..k; 0 is the mean (or offset) posture the components are added to"),
+        "coefficient_min": Column("", "smallest meaningful coefficient (PCA: -2 sd; ICA: joint limits)"),
+        "coefficient_max": Column("", "largest meaningful coefficient"),
+        "explained_variance_ratio": Column("", "PCA: fraction of the variance"),
+        "kurtosis": Column("", "ICA: excess kurtosis of the source (the ranking)"),
+        "sparseness": Column("", "NMF/NMF-SC: Hoyer sparseness of the component"),
+        **{j: Column("rad", "component (or mean) in joint space") for j in joints},
+    }
+    result.tables["synergies"] = Table(frame, {k: v for k, v in described.items() if k in frame.columns})
     if "pca" in result.synergies:
         syn = result.synergies["pca"]
         ratio = syn.extra["explained_variance_ratio"]
@@ -137,14 +136,24 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
 
 
 def temporal_synergies(
-    angles: pd.DataFrame, tactile: pd.DataFrame | None, cfg: TemporalConfig, joints: tuple[str, ...], seed: int
+    angles: pd.DataFrame,
+    tactile: pd.DataFrame | None,
+    cfg: TemporalConfig,
+    joints: tuple[str, ...],
+    seed: int,
+    trials: pd.DataFrame | None = None,
 ) -> DecomposeResult:
-    """Seed 002 per demonstration (RMSE by k) and merged (policy) for the subject ``cfg.subject``."""
+    """Seed 002 per demonstration (RMSE by k) and merged per object (one preshaping policy each, as seed 002
+    merges its eight demonstrations of the cuboid) for the subject ``cfg.subject``."""
     demos = angles[angles["subject"] == cfg.subject]
     if demos.empty:
         raise InputError(f"decompose: temporal: no joint angles of subject {cfg.subject!r}")
     result = DecomposeResult(joints=joints)
-    matrices, rmse_rows = [], []
+    matrices, objects, rmse_rows = [], [], []
+    object_of = {}
+    if trials is not None and "object" in trials.columns:
+        mine = trials[trials["subject"] == cfg.subject]
+        object_of = {(s, t): str(o) for s, t, o in zip(mine["session"], mine["trial"], mine["object"], strict=True)}
     contact_columns = [] if tactile is None else [c for c in tactile.columns if c.endswith("_contact")]
     for (session, trial), frame in demos.groupby(["session", "trial"], sort=True):
         frame = frame.sort_values("frame")
@@ -158,11 +167,19 @@ def temporal_synergies(
             np.rad2deg(frame[list(joints)].to_numpy(dtype=float)), contact, cfg.savgol_order, cfg.savgol_frame
         )
         matrices.append(J)
+        objects.append(object_of.get((session, trial), "all"))
         R = rmse_by_primitives(J)
         for k in range(R.shape[0]):
             for j, joint in enumerate(joints):
                 rmse_rows.append(
-                    {"session": session, "trial": trial, "primitives": k + 1, "joint": joint, "rmse_deg": R[k, j]}
+                    {
+                        "session": session,
+                        "trial": trial,
+                        "object": objects[-1],
+                        "primitives": k + 1,
+                        "joint": joint,
+                        "rmse_deg": R[k, j],
+                    }
                 )
     rmse = pd.DataFrame(rmse_rows)
     scale = max(float(np.abs(J).max()) for J in matrices)  # normalised to the largest joint value of all trials
@@ -174,16 +191,32 @@ def temporal_synergies(
         + ", ".join(f"{worst[k]:.1f} % with {k}" for k in (1, 2, 3) if k in worst)
         + " primitives (seed 002: 11.6 % with 2, 9.5 % with 3)"
     )
-    policy, samples, owner = merge_demonstrations(matrices, cfg.primitives, joints, cfg.clusters, seed)
     t = np.linspace(0.0, 1.0, cfg.policy_samples)
-    trajectory = np.deg2rad(policy.trajectory(t))
-    policy_frame = pd.DataFrame(trajectory, columns=list(joints))
-    policy_frame.insert(0, "t", t)
-    milestones = pd.DataFrame(policy.milestones_v, columns=[f"v{i + 1}" for i in range(policy.milestones_v.shape[1])])
-    milestones.insert(0, "t", policy.milestones_t)
-    eigen = pd.DataFrame(policy.eigenpostures.T, columns=list(joints))
-    eigen.insert(0, "significance", policy.significance)
-    eigen.insert(0, "primitive", np.arange(1, len(policy.significance) + 1))
+    policies, milestone_frames, eigen_frames, figure_data = [], [], [], None
+    for name in sorted(set(objects)):
+        chosen = [M for M, o in zip(matrices, objects, strict=True) if o == name]
+        policy, samples, owner = merge_demonstrations(chosen, cfg.primitives, joints, cfg.clusters, seed)
+        frame = pd.DataFrame(np.deg2rad(policy.trajectory(t)), columns=list(joints))
+        frame.insert(0, "t", t)
+        frame.insert(0, "object", name)
+        policies.append(frame)
+        milestones = pd.DataFrame(
+            policy.milestones_v, columns=[f"v{i + 1}" for i in range(policy.milestones_v.shape[1])]
+        )
+        milestones.insert(0, "t", policy.milestones_t)
+        milestones.insert(0, "object", name)
+        milestone_frames.append(milestones)
+        eigen = pd.DataFrame(policy.eigenpostures.T, columns=list(joints))
+        eigen.insert(0, "significance", policy.significance)
+        eigen.insert(0, "primitive", np.arange(1, len(policy.significance) + 1))
+        eigen.insert(0, "object", name)
+        eigen_frames.append(eigen)
+        if figure_data is None or len(chosen) > len(figure_data["matrices"]):
+            figure_data = {"samples": samples, "owner": owner, "policy": policy, "matrices": chosen, "object": name}
+    policy_frame = pd.concat(policies, ignore_index=True)
+    milestones = pd.concat(milestone_frames, ignore_index=True)
+    eigen = pd.concat(eigen_frames, ignore_index=True)
+    result.summary.append(f"temporal ({cfg.subject}): a preshaping policy for each of {len(policies)} objects")
     result.tables.update(
         {
             "temporal_rmse": Table(
@@ -204,7 +237,7 @@ def temporal_synergies(
             "temporal_primitives": Table(eigen, {"significance": Column("deg", "singular value of the primitive")}),
         }
     )
-    result.temporal = {"rmse": rmse, "samples": samples, "owner": owner, "policy": policy, "matrices": matrices}
+    result.temporal = {"rmse": rmse, **figure_data}
     return result
 
 
