@@ -135,7 +135,9 @@ def test_merged_policy_reproduces_demonstrations_of_one_movement():
         modulation = np.column_stack([np.sin(np.pi * s / 2), s**2])
         matrices.append(postures @ (modulation.T * [[30.0], [10.0]]) + rng.normal(0, 0.2, (9, length)))
     policy, samples, owner = merge_demonstrations(matrices, 2, tuple(f"j{i}" for i in range(9)), clusters=7)
-    assert len(policy.milestones_t) >= 7 and policy.milestones_t[0] == 0 and policy.milestones_t[-1] == 1
+    assert policy.milestones_t.shape == (7, 2)  # 7 milestones per primitive (seed 002's K)
+    assert np.all(policy.milestones_t >= 0) and np.all(policy.milestones_t <= 1)
+    assert np.all(np.diff(policy.milestones_t, axis=0) > 0)
     t = np.linspace(0, 1, 156)
     assert np.sqrt(np.mean((policy.trajectory(t) - matrices[-1].T) ** 2)) < 1.5  # degrees, vs a 40 deg movement
     assert len(np.unique(owner)) == 5 and samples.shape[1] == 3

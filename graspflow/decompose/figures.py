@@ -76,7 +76,7 @@ def policy_splines(temporal: dict):
     fig, axes = plt.subplots(1, k, figsize=(3.6 * k, 3.0), squeeze=False)
     for i, ax in enumerate(axes[0]):
         ax.scatter(samples[:, 0], samples[:, 1 + i], s=4, c=temporal["owner"], cmap="tab10", alpha=0.6)
-        ax.plot(policy.milestones_t, policy.milestones_v[:, i], "ks", ms=5)
+        ax.plot(policy.milestones_t[:, i], policy.milestones_v[:, i], "ks", ms=5)
         ax.plot(t, curve[:, i], "k-", lw=1.5)
         ax.set_title(f"v{i + 1}", fontsize=9)
         ax.set_xlabel("normalised time")

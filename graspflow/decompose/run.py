@@ -200,11 +200,15 @@ def temporal_synergies(
         frame.insert(0, "t", t)
         frame.insert(0, "object", name)
         policies.append(frame)
+        count, k = policy.milestones_v.shape
         milestones = pd.DataFrame(
-            policy.milestones_v, columns=[f"v{i + 1}" for i in range(policy.milestones_v.shape[1])]
+            {
+                "object": name,
+                "primitive": np.repeat(np.arange(1, k + 1), count),
+                "t": policy.milestones_t.T.ravel(),
+                "v": policy.milestones_v.T.ravel(),
+            }
         )
-        milestones.insert(0, "t", policy.milestones_t)
-        milestones.insert(0, "object", name)
         milestone_frames.append(milestones)
         eigen = pd.DataFrame(policy.eigenpostures.T, columns=list(joints))
         eigen.insert(0, "significance", policy.significance)
@@ -233,7 +237,13 @@ def temporal_synergies(
                     **{j: Column("rad") for j in joints},
                 },
             ),
-            "temporal_milestones": Table(milestones, {"t": Column("", "normalised time of the K-Means milestone")}),
+            "temporal_milestones": Table(
+                milestones,
+                {
+                    "t": Column("", "normalised time of the K-Means milestone (plus the start and end)"),
+                    "v": Column("", "temporal modulation of the primitive at the milestone"),
+                },
+            ),
             "temporal_primitives": Table(eigen, {"significance": Column("deg", "singular value of the primitive")}),
         }
     )

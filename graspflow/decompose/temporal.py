@@ -55,12 +55,19 @@ class PreshapePolicy:
 
     eigenpostures: np.ndarray  # (N, k) columns of U
     significance: np.ndarray  # (k,)
-    milestones_t: np.ndarray  # (K,) normalised time in [0, 1]
+    milestones_t: np.ndarray  # (K, k) normalised time in [0, 1] of each primitive's milestones, increasing
     milestones_v: np.ndarray  # (K, k) modulation values at the milestones
     joint_names: tuple[str, ...]
 
     def modulation(self, t: np.ndarray) -> np.ndarray:
-        return CubicSpline(self.milestones_t, self.milestones_v, axis=0)(t)
+        """v(t) (len(t), k): one cubic spline per primitive through its milestones."""
+        t = np.asarray(t, dtype=float)
+        columns = []
+        for i in range(self.milestones_v.shape[1]):
+            knots = self.milestones_t[:, i]
+            # Before the first and after the last milestone the policy holds (no extrapolation).
+            columns.append(CubicSpline(knots, self.milestones_v[:, i])(np.clip(t, knots[0], knots[-1])))
+        return np.column_stack(columns)
 
     def trajectory(self, t: np.ndarray) -> np.ndarray:
         """Joint values (len(t), N) at normalised times t."""
@@ -72,9 +79,9 @@ def merge_demonstrations(
 ) -> tuple[PreshapePolicy, np.ndarray, np.ndarray]:
     """SVD of the concatenated demonstrations, K-Means milestones of the modulation vectors, cubic splines.
 
-    Each sample of each demonstration becomes a point (normalised time, v_1..v_k) in the space of the
-    common primitives; K-Means finds ``clusters`` centroids of these points (default 7, seed 002's
-    choice from its longest demonstration; ``None`` takes the longest demonstration's length / 20).
+    Each sample of each demonstration becomes a point (normalised time, v_i) for each common primitive i;
+    K-Means finds ``clusters`` centroids of these points per primitive (default 7, seed 002's choice from
+    its longest demonstration; ``None`` takes the longest demonstration's length / 20).
     Returns the policy, the modulation samples and their demonstration index (for the figure).
     """
     J = np.hstack(matrices)
@@ -90,21 +97,16 @@ def merge_demonstrations(
     t, v, owner = np.concatenate(times), np.vstack(values), np.concatenate(owner)
     if clusters is None:
         clusters = max(4, max(M.shape[1] for M in matrices) // 20)
-    # Time is a coordinate of the clustering, scaled to the modulation values' spread, so that
-    # milestones follow the movement instead of mixing its beginning and end.
-    scale = float(np.std(v)) or 1.0
-    points = np.column_stack([t * scale * 3.0, v])
-    model = KMeans(n_clusters=clusters, n_init=10, random_state=seed).fit(points)
-    order = np.argsort(model.cluster_centers_[:, 0])
-    centres = model.cluster_centers_[order]
-    mt = centres[:, 0] / (scale * 3.0)
-    mv = centres[:, 1:]
-    # The policy starts and ends where the demonstrations do.
-    first = v[t == 0].mean(axis=0)
-    last = v[t == 1].mean(axis=0)
-    mt = np.r_[0.0, mt[(mt > 1e-6) & (mt < 1 - 1e-6)], 1.0]
-    mv = np.vstack(
-        [first, mv[(centres[:, 0] / (scale * 3.0) > 1e-6) & (centres[:, 0] / (scale * 3.0) < 1 - 1e-6)], last]
-    )
+    # Each primitive's samples (t, v_i) are clustered on their own (seed 002 Fig. 5). Time is weighted so
+    # that the clusters are stretches of the movement: a centroid then averages the demonstrations over
+    # one stretch, instead of following one demonstration's level and then another's.
+    mt, mv = np.empty((clusters, k)), np.empty((clusters, k))
+    for i in range(k):
+        weight = 30.0 * (float(np.std(v[:, i])) or 1.0) / float(np.std(t))
+        model = KMeans(n_clusters=clusters, n_init=10, random_state=seed).fit(np.column_stack([t * weight, v[:, i]]))
+        centres = model.cluster_centers_[np.argsort(model.cluster_centers_[:, 0])]
+        mt[:, i], mv[:, i] = centres[:, 0] / weight, centres[:, 1]
+        for j in range(1, len(mt)):  # the spline needs strictly increasing knots
+            mt[j, i] = max(mt[j, i], mt[j - 1, i] + 1e-9)
     policy = PreshapePolicy(U[:, :k], S[:k], mt, mv, joint_names)
     return policy, np.column_stack([t, v]), owner
