@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import pandas as pd
 import pyarrow.parquet as pq
 
 from graspflow.decompose import figures
@@ -16,7 +17,7 @@ from graspflow.decompose.run import (
 )
 from graspflow.errors import ArtifactError, InputError
 from graspflow.hand.joints import ICUB9
-from graspflow.io.artifacts import artifact_path, read_table
+from graspflow.io.artifacts import Table, artifact_path, read_table
 from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
 
 
@@ -61,10 +62,21 @@ def run(ctx: StageContext) -> StageOutput:
     tables, summary, figs = {}, [], {}
     if cfg.methods:
         keypoints = cfg.postures.source == "keypoint_angles"
-        X, joints = select_postures(read_table(angles_path), read_table(trials_path), cfg, keypoints)
-        result = posture_synergies(X, joints, cfg, seed)
-        tables.update(result.tables)
-        summary += result.summary
+        angles, trials = read_table(angles_path), read_table(trials_path)
+        key = "participant" if keypoints else "subject"
+        groups = (
+            list(angles.groupby(key, sort=True)) if cfg.postures.per_subject and key in angles else [("all", angles)]
+        )
+        parts = []
+        for subject, group in groups:
+            X, joints = select_postures(group, trials, cfg, keypoints)
+            part = posture_synergies(X, joints, cfg, seed)
+            summary += [f"{subject}: {line}" if len(groups) > 1 else line for line in part.summary]
+            parts.append((subject, part))
+        for name in parts[0][1].tables:
+            frames = [p.tables[name].frame.assign(subject=str(subject)) for subject, p in parts]
+            tables[name] = Table(pd.concat(frames, ignore_index=True), parts[0][1].tables[name].columns)
+        result = parts[0][1]  # the figures show the first subject (or the pooled postures)
         if "pca" in result.synergies:
             figs["pca_cumulative_variance"] = figures.cumulative_variance(result.synergies["pca"])
             figs["pca_posture_strips"] = figures.posture_strips(result.synergies["pca"], joints)

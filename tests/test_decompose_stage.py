@@ -55,7 +55,7 @@ def test_decompose_stage_writes_every_method_and_both_papers_tables(project, run
     assert result.exit_code == 0, result.stderr
     out = root / "run" / "decompose"
     synergies = read_table(out / "synergies.parquet")
-    assert set(synergies.method) == {"pca", "ica", "nmf", "nmfsc", "kmeans"}
+    assert set(synergies.method) == {"pca", "ica", "nmf", "nmfsc", "kmeans"} and set(synergies.subject) == {"all"}
     nmfsc = synergies[(synergies.method == "nmfsc") & (synergies.component > 0)]
     assert np.allclose(nmfsc.sparseness, 0.5, atol=1e-6)  # the requested sparseness, reached
     pca = synergies[(synergies.method == "pca") & (synergies.component > 0)][list(INNER_HAND)].to_numpy()
@@ -77,6 +77,30 @@ def test_decompose_stage_writes_every_method_and_both_papers_tables(project, run
     assert set(table2.components) == {"8"} and np.all(np.isfinite(table2.fingertip_error_mm_test))
     for name in ("pca_cumulative_variance", "pca_posture_strips", "ica_posture_strips", "temporal_rmse"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 5_000
+
+
+def test_per_subject_synergies(project, runner, tmp_path):
+    root, _ = project
+    mapping = ", ".join(f"{j}: {j}" for j in GABICCINI26)
+    config = write_yaml(
+        tmp_path / "c.yaml",
+        f"""
+run_dir: {tmp_path}/run
+ingest:
+  sources:
+    - {{kind: joint_angles, name: glove, path: {root}/glove.csv, units: rad, columns: {{{mapping}}},
+       time_column: time_s, subject_column: subject, trial_column: trial, label_column: grasp}}
+decompose:
+  methods: [pca, nmfsc]
+  components: 3
+  postures: {{per_subject: true, selection: all}}
+""",
+    )
+    result = runner.invoke(app, ["run", str(config), "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    synergies = read_table(tmp_path / "run" / "decompose" / "synergies.parquet")
+    assert set(synergies.subject) == {"S1"}  # the glove file holds one subject
+    assert set(synergies.method) == {"pca", "nmfsc"}
 
 
 def test_decompose_without_fitted_angles_names_the_stage_to_run(tmp_path, runner):
