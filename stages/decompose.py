@@ -105,7 +105,7 @@ def run(ctx: StageContext) -> StageOutput:
     return StageOutput(tables, summary, figs)
 
 
-STAGE = StageSpec(name="decompose", code_version="2", input_files=_inputs, run=run)
+STAGE = StageSpec(name="decompose", code_version="3", input_files=_inputs, run=run)
 
 HELP = (
     "Decompose joint angles into synergies: PCA and ICA (seed 001), NMF, NMF with sparseness constraints (Hoyer) "

@@ -75,6 +75,7 @@ def test_decompose_stage_writes_every_method_and_both_papers_tables(project, run
     assert "paper_nmse_test" in table1.columns
     table2 = read_table(out / "multimodal_table2.parquet")
     assert set(table2.components) == {"8"} and np.all(np.isfinite(table2.fingertip_error_mm_test))
+    assert "paper_fingertip_error_mm_test" in table2.columns  # NaN here: the paper has 150 and 250 only
     for name in ("pca_cumulative_variance", "pca_posture_strips", "ica_posture_strips", "temporal_rmse"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 5_000
 

@@ -286,6 +286,17 @@ def multimodal_tables(frame: pd.DataFrame, shapes: dict, cfg: MultimodalConfig, 
         },
     )
     if len(table2):
+        # Seed 003 Table 2 beside ours: (AM, MM, E_m, E_t) at 150 and 250 components.
+        for split in ("train", "test"):
+            for offset, name in enumerate(("nmse_all", "nmse_measured", "contact_error_px", "fingertip_error_mm")):
+                paper = []
+                for _, row in table2.iterrows():
+                    values = mm.PAPER_TABLE2[split].get(row["method"])
+                    column = {"150": 0, "250": 1}.get(row["components"])
+                    scale = 1000.0 if name.startswith("nmse") else 1.0
+                    found = values is not None and column is not None
+                    paper.append(values[2 * offset + column] / scale if found else np.nan)
+                table2[f"paper_{name}_{split}"] = paper
         result.tables["multimodal_table2"] = Table(
             table2,
             {
