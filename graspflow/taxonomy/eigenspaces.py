@@ -20,7 +20,7 @@ strings them together behind scikit-learn's estimator contract.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -38,13 +38,13 @@ class Eigenspace:
 
     members: np.ndarray  # sorted int indices into the data
     dimension: int
-    mean: np.ndarray = field(default=None)  # (n_features,)
-    basis: np.ndarray = field(default=None)  # (dimension, n_features), orthonormal rows
+    mean: np.ndarray | None = None  # (n_features,)
+    basis: np.ndarray | None = None  # (dimension, n_features), orthonormal rows
     rho: float = 0.0  # RMS reconstruction error of the members (Eq. 2)
     growing: bool = True
-    held: np.ndarray = field(default=None)  # every posture it has ever held (for the stopping rule)
-    total: np.ndarray = field(default=None)  # sum of the members
-    scatter: np.ndarray = field(default=None)  # sum of the members' outer products
+    held: np.ndarray | None = None  # every posture it has ever held (for the stopping rule)
+    total: np.ndarray | None = None  # sum of the members
+    scatter: np.ndarray | None = None  # sum of the members' outer products
 
     @property
     def size(self) -> int:
@@ -358,14 +358,15 @@ def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) 
 def greedy_selection(C: sp.csr_matrix) -> np.ndarray:
     """Greedy maximisation of h^T C h (3.1.2.2): add the eigenspace with the largest gain while it is positive."""
     r = C.shape[0]
+    if r == 0:
+        return np.empty(0, dtype=np.int64)
     gains = C.diagonal().astype(float).copy()
     chosen = np.zeros(r, dtype=bool)
-    off = C - sp.diags(C.diagonal())
-    off = off.tocsr()
-    while True:
+    off = (C - sp.diags(C.diagonal())).tocsr()
+    while True:  # adding j changes every other k's gain by 2 c_jk
         candidates = np.where(chosen, -np.inf, gains)
-        j = int(np.argmax(candidates)) if r else 0
-        if r == 0 or candidates[j] <= 0.0:
+        j = int(np.argmax(candidates))
+        if candidates[j] <= 0.0:
             break
         chosen[j] = True
         row = slice(off.indptr[j], off.indptr[j + 1])
