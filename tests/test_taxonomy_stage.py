@@ -80,6 +80,19 @@ def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
     assert "taxonomy: up to date" in rerun.stderr
 
 
+def test_taxonomy_without_lab_truth_scores_labels_but_not_dimensions(lab_angles, runner, tmp_path):
+    _, glove = lab_angles
+    text = _config(tmp_path, glove).replace("  truth: lab\n", "  truth: none\n  per_subject: false\n")
+    config = write_yaml(tmp_path / "c.yaml", text)
+    result = runner.invoke(app, ["run", str(config), "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    out = tmp_path / "run" / "taxonomy"
+    spaces = read_table(out / "eigenspaces.parquet")
+    assert "true_dimension" not in spaces.columns and set(spaces.subject) == {"all"}
+    scores = read_table(out / "scores.parquet")  # the trials carry labels: scored, but no family dimensions
+    assert "dimension_match" not in scores.columns and len(scores) == 3
+
+
 def test_taxonomy_without_joint_angles_says_which_stage_to_run(tmp_path, runner):
     config = write_yaml(tmp_path / "c.yaml", f"run_dir: {tmp_path}/run\ntaxonomy: {{}}\n")
     result = runner.invoke(app, ["run", str(config)])

@@ -186,8 +186,13 @@ _COLUMNS = {
         "rho": Column("rad", "RMS reconstruction error of its postures (seed 000 Eq. 2)"),
         "taxonomy_label": Column("", "nearest reference posture (over the part of the eigenspace its postures span)"),
         "distance": Column("rad", "Euclidean distance over the 24 joints to that reference"),
+        "taxonomy_source": Column("", "the taxonomy the reference belongs to (cutkosky1989, feix2016)"),
+        "second_label": Column("", "the second nearest reference posture"),
         "second_distance": Column("rad", "distance to the second nearest reference"),
+        "true_label": Column("", "most common true grasp type of its postures (truth: lab)"),
         "purity": Column("", "fraction of its postures from its most common true grasp type"),
+        "name_matches_truth": Column("", "the taxonomy label is (an alias of) the true grasp type"),
+        "true_dimension": Column("", "dimension of that grasp type's family in the lab"),
     },
     "eigenspace_basis": {
         "vector": Column("", "mean posture, or the k-th orthonormal direction"),
@@ -263,11 +268,10 @@ def build_taxonomy(
                 other = score[score.method == method].iloc[0]
                 line += f"; {method} {other.homogeneity:.3f}/{other.completeness:.3f}/{other.adjusted_rand:.3f}"
             summary.append(line)
-    tables = {
-        name: Table(pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(), _COLUMNS[name])
-        for name, parts in frames.items()
-    }
-    tables["eigenspaces"] = Table(
-        tables["eigenspaces"].frame, _COLUMNS["eigenspaces"], extra={"references": references.source}
-    )
+    tables = {}
+    for name, parts in frames.items():
+        frame = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+        described = {column: meaning for column, meaning in _COLUMNS[name].items() if column in frame.columns}
+        extra = {"references": references.source} if name == "eigenspaces" else {}
+        tables[name] = Table(frame, described, extra=extra)
     return TaxonomyResult(tables, summary, subjects)
