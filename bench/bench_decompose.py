@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from bench.harness import Figure, benchmark, figure
 from graspflow.decompose.multimodal import stack_modalities, sweep
@@ -23,12 +23,7 @@ def _cups():
 
 
 def _one_core() -> None:
-    try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:  # pragma: no cover - sklearn ships threadpoolctl
-        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    threadpool_limits(1)  # BLAS on one core, as the issue measures
 
 
 @benchmark

@@ -8,13 +8,14 @@ import numpy as np
 from sklearn.cluster import KMeans
 
 from bench.harness import Figure, benchmark, figure
-from graspflow.lab.postures import INNER_HAND, closing_postures
+from graspflow.hand.joints import INNER_HAND_JOINTS
+from graspflow.lab.postures import closing_postures
 from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
 
 
 def _postures(n: int, seed: int = 0):
     frame = closing_postures(n // 20, np.random.default_rng(seed))
-    return frame[list(INNER_HAND)].to_numpy(), frame["movement"].to_numpy()
+    return frame[list(INNER_HAND_JOINTS)].to_numpy(), frame["movement"].to_numpy()
 
 
 def _timed_fit(n: int) -> tuple[float, MultipleEigenspaces, np.ndarray]:

@@ -16,7 +16,15 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 import graspflow
 from graspflow.config.loading import GraspflowConfig, load_config
 from graspflow.errors import GraspflowError
-from graspflow.io.artifacts import Provenance, Table, ensure_writable, write_figure, write_tables, write_text
+from graspflow.io.artifacts import (
+    Provenance,
+    Table,
+    artifact_path,
+    ensure_writable,
+    write_figure,
+    write_tables,
+    write_text,
+)
 from graspflow.io.hashing import sha256_file
 from graspflow.pipeline.staleness import why_stale
 
@@ -73,6 +81,15 @@ class StageSpec:
     code_version: str
     input_files: Callable[[GraspflowConfig], list[Path]]
     run: Callable[[StageContext], StageOutput]
+
+
+def joint_angles_input(config: GraspflowConfig, source: str = "auto") -> Path:
+    """The joint_angles a posture stage reads: fit's (mocap) or ingest's (glove data, robot logs);
+    ``auto`` takes fit's when the config fits or a fit has been run."""
+    fit = artifact_path(config.stage_dir("fit"), "joint_angles")
+    if source == "fit" or (source == "auto" and (config.fit is not None or fit.is_file())):
+        return fit
+    return artifact_path(config.stage_dir("ingest"), "joint_angles")
 
 
 def execute(spec: StageSpec, config: GraspflowConfig, *, force: bool, quiet: bool) -> tuple[bool, str]:

@@ -7,20 +7,11 @@ from graspflow.io.artifacts import artifact_path, read_table
 from graspflow.taxonomy.figures import delta_histograms, eigenspace_extremes, eigenspace_sizes
 from graspflow.taxonomy.references import load_references
 from graspflow.taxonomy.run import build_taxonomy
-from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
-
-
-def _angles_path(config):
-    fit = artifact_path(config.stage_dir("fit"), "joint_angles")
-    ingest = artifact_path(config.stage_dir("ingest"), "joint_angles")
-    source = config.taxonomy.source
-    if source == "fit" or (source == "auto" and (fit.is_file() or config.fit is not None)):
-        return fit
-    return ingest
+from stages.common import StageContext, StageOutput, StageSpec, joint_angles_input, single_stage_app
 
 
 def _inputs(config) -> list:
-    return [_angles_path(config), artifact_path(config.stage_dir("ingest"), "trials")]
+    return [joint_angles_input(config, config.taxonomy.source), artifact_path(config.stage_dir("ingest"), "trials")]
 
 
 def _family_dimensions(truth: str) -> dict[str, int] | None:

@@ -18,14 +18,15 @@ from graspflow.decompose.nmfsc import (
 )
 from graspflow.decompose.synergies import ica_synergies, pca_synergies, principal_angles_deg
 from graspflow.decompose.temporal import active_samples, merge_demonstrations, preprocess, rmse_by_primitives
+from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.hand.limits import limit_arrays
-from graspflow.lab.postures import INNER_HAND, closing_postures
+from graspflow.lab.postures import closing_postures
 
 
 # --- PCA ---------------------------------------------------------------------------------------------
 def test_pca_variance_equals_an_independent_svd_of_the_centred_data():
     frame = closing_postures(60, np.random.default_rng(0))
-    X = frame[list(INNER_HAND)].to_numpy()
+    X = frame[list(INNER_HAND_JOINTS)].to_numpy()
     syn = pca_synergies(X, 24)
     centred = X - X.mean(axis=0)
     s = np.linalg.svd(centred, compute_uv=False)
@@ -44,9 +45,10 @@ def test_first_pcs_span_the_true_synergy_subspace():
     X = 0.3 + scores @ truth.T + rng.normal(0, np.deg2rad(1.0), (500, 24))
     angles = principal_angles_deg(pca_synergies(X, 3).components, truth.T)
     assert angles.max() < 3.0
-    # and a wrong number of PCs does not pretend to: two PCs miss the third synergy entirely
-    assert principal_angles_deg(pca_synergies(X, 2).components, truth.T).max() < 3.0
-    assert principal_angles_deg(truth.T, pca_synergies(X, 2).components).size == 2
+    # two PCs hold the two strongest synergies, and the third one is far outside their span
+    two = pca_synergies(X, 2).components
+    assert principal_angles_deg(two, truth[:, :2].T).max() < 8.0  # sampling mixes synergies 2 and 3 a little
+    assert principal_angles_deg(truth[:, 2:].T, two)[0] > 80.0
 
 
 # --- Hoyer's projection and NMF-SC ------------------------------------------------------------------
@@ -93,7 +95,7 @@ def test_nonnegative_encodings_agree_with_scipy_nnls():
 # --- ICA ---------------------------------------------------------------------------------------------
 def test_ica_ranks_by_kurtosis_and_keeps_reconstructions_inside_the_joint_limits():
     rng = np.random.default_rng(5)
-    lower, upper = limit_arrays(INNER_HAND)
+    lower, upper = limit_arrays(INNER_HAND_JOINTS)
     sources = np.column_stack([rng.laplace(size=800), rng.uniform(-1, 1, 800), rng.exponential(size=800)])
     mixing = np.abs(rng.normal(size=(3, 24))) * 0.15
     X = np.clip((lower + upper) / 2 + sources @ mixing, lower, upper)

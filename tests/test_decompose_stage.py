@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from graspflow.hand.joints import GABICCINI26
+from graspflow.hand.joints import GABICCINI26, INNER_HAND_JOINTS
 from graspflow.io.artifacts import read_table
-from graspflow.lab.postures import INNER_HAND, closing_postures
+from graspflow.lab.postures import closing_postures
 from stages.main import app
 from tests.conftest import write_yaml
 
@@ -58,7 +58,7 @@ def test_decompose_stage_writes_every_method_and_both_papers_tables(project, run
     assert set(synergies.method) == {"pca", "ica", "nmf", "nmfsc", "kmeans"} and set(synergies.subject) == {"all"}
     nmfsc = synergies[(synergies.method == "nmfsc") & (synergies.component > 0)]
     assert np.allclose(nmfsc.sparseness, 0.5, atol=1e-6)  # the requested sparseness, reached
-    pca = synergies[(synergies.method == "pca") & (synergies.component > 0)][list(INNER_HAND)].to_numpy()
+    pca = synergies[(synergies.method == "pca") & (synergies.component > 0)][list(INNER_HAND_JOINTS)].to_numpy()
     assert np.allclose(pca @ pca.T, np.eye(len(pca)), atol=1e-9)
     variance = read_table(out / "pca_variance.parquet")
     assert np.all(np.diff(variance.cumulative_variance_ratio) >= 0)

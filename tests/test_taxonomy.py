@@ -8,6 +8,7 @@ import pytest
 from sklearn.base import clone
 from sklearn.decomposition import PCA
 
+from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.taxonomy.eigenspaces import (
     Eigenspace,
     MultipleEigenspaces,
@@ -24,7 +25,7 @@ from graspflow.taxonomy.eigenspaces import (
     select_eigenspaces,
     unify,
 )
-from graspflow.taxonomy.postures import INNER_HAND, movement_postures, movement_window
+from graspflow.taxonomy.postures import movement_postures, movement_window
 from graspflow.taxonomy.references import distances_to_segment, load_references
 
 SIGMA = 0.1
@@ -249,7 +250,7 @@ def test_movement_postures_takes_n_frames_per_trial_and_skips_references():
     for trial, _label in ((1, "reference_flat"), (2, "sphere"), (3, "tripod")):
         t = np.arange(400) / rate
         q = np.outer(np.clip((t - 1.0) / 1.0, 0, 1), np.linspace(0.2, 0.8, 26))
-        frame = pd.DataFrame(q, columns=["wrist_flex", "wrist_dev", *INNER_HAND])
+        frame = pd.DataFrame(q, columns=["wrist_flex", "wrist_dev", *INNER_HAND_JOINTS])
         frame.insert(0, "time_s", t)
         frame.insert(0, "frame", np.arange(400))
         frame.insert(0, "trial", trial)
@@ -274,7 +275,7 @@ def test_cutkosky_references_load_inside_the_joint_limits():
     names = [e.name for e in refs.entries]
     for expected in ("large_diameter", "medium_wrap", "tripod", "lateral_pinch", "thumb_index", "power_sphere"):
         assert expected in names
-    lower, upper = limit_arrays(INNER_HAND)
+    lower, upper = limit_arrays(INNER_HAND_JOINTS)
     matrix = refs.matrix()
     assert matrix.shape == (len(names), 24)
     assert np.all(matrix >= lower - 1e-9) and np.all(matrix <= upper + 1e-9)

@@ -68,10 +68,10 @@ def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
     assert scores.loc["kmeans", "clusters"] == len(spaces) == scores.loc["gmm", "clusters"]
     # each eigenspace's basis: a mean and orthonormal directions
     basis = read_table(out / "eigenspace_basis.parquet")
-    from graspflow.taxonomy.postures import INNER_HAND
+    from graspflow.hand.joints import INNER_HAND_JOINTS
 
     for (_, _), rows in basis.groupby(["subject", "eigenspace"]):
-        directions = rows[rows.vector != "mean"][list(INNER_HAND)].to_numpy()
+        directions = rows[rows.vector != "mean"][list(INNER_HAND_JOINTS)].to_numpy()
         assert np.allclose(directions @ directions.T, np.eye(len(directions)), atol=1e-9)
     for figure in ("delta_histograms", "eigenspace_extremes", "eigenspace_sizes"):
         assert (out / "figures" / f"{figure}.png").stat().st_size > 10_000

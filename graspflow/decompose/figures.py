@@ -6,20 +6,12 @@ import numpy as np
 
 from graspflow.decompose.synergies import Synergies
 from graspflow.hand.drawing import posture_strip
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from graspflow.plotting import pyplot
 
 
 def cumulative_variance(pca: Synergies):
     """Seed 001 Fig. 2: cumulative variance explained against the number of PCs."""
-    plt = _plt()
+    plt = pyplot()
     cum = pca.extra["cumulative_variance_ratio"]
     fig, ax = plt.subplots(figsize=(5, 3.2))
     ax.bar(np.arange(1, len(cum) + 1), pca.extra["explained_variance_ratio"] * 100, color="#9fb7d9", label="per PC")
@@ -34,7 +26,7 @@ def cumulative_variance(pca: Synergies):
 
 def posture_strips(syn: Synergies, joints, components: int = 2, steps: int = 5):
     """Seed 001 Figs. 3-5: mean + c * component for c across each component's coefficient range."""
-    plt = _plt()
+    plt = pyplot()
     k = min(components, len(syn.components))
     fig = plt.figure(figsize=(2.0 * steps, 2.1 * k))
     for row in range(k):
@@ -49,7 +41,7 @@ def posture_strips(syn: Synergies, joints, components: int = 2, steps: int = 5):
 
 def rmse_heatmap(rmse, joints):
     """Seed 002 Fig. 3a: RMSE (% of the largest joint value) per joint and number of primitives (max over trials)."""
-    plt = _plt()
+    plt = pyplot()
     table = rmse.pivot_table(index="primitives", columns="joint", values="rmse_percent", aggfunc="max")[list(joints)]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [3, 2]})
     image = ax.imshow(table.to_numpy(), cmap="viridis", aspect="auto", vmin=0, vmax=max(35.0, float(table.max().max())))
@@ -68,7 +60,7 @@ def rmse_heatmap(rmse, joints):
 
 def policy_splines(temporal: dict):
     """Seed 002 Fig. 5: modulation samples of every demonstration, K-Means milestones and the cubic splines."""
-    plt = _plt()
+    plt = pyplot()
     policy, samples = temporal["policy"], temporal["samples"]
     k = policy.milestones_v.shape[1]
     t = np.linspace(0, 1, 200)
@@ -86,7 +78,7 @@ def policy_splines(temporal: dict):
 
 def multimodal_bars(table1):
     """Table 1 as bars: NMSE (x 1e3) on training and test objects by method and number of components."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), sharey=False)
     methods = list(dict.fromkeys(table1["method"]))
     comps = list(dict.fromkeys(table1["components"]))

@@ -116,10 +116,7 @@ class _Method:
         cols = np.arange(X.shape[1]) if columns is None else columns
         part, basis, mean = X[:, cols], self.basis[:, cols], self.mean[cols]
         if self.name == "kmeans":  # the nearest prototype: a one-hot encoding
-            distance = (
-                ((part[:, None, :] - basis[None]) ** 2).sum(axis=2) if len(cols) < 5000 else _distances(part, basis)
-            )
-            return np.eye(len(basis))[np.argmin(distance, axis=1)]
+            return np.eye(len(basis))[np.argmin(_distances(part, basis), axis=1)]
         if self.name == "pca":  # least squares in the measured coordinates (exact projection with all)
             return np.linalg.lstsq(basis.T, (part - mean).T, rcond=None)[0].T
         return nonnegative_encodings(part, basis)  # non-negative least squares (seed 003, 3.4)

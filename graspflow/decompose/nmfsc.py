@@ -106,6 +106,24 @@ def _project_rows(M: np.ndarray, target: float) -> np.ndarray:
     return hoyer_projection(M, l1_for_sparseness(M.shape[1], target) * norms, norms)
 
 
+def _projected_step(M, A, G, target, step, xx):
+    """One of Hoyer's projected gradient steps on a factor M (rows x k) of 0.5 ||V - ...||^2, written as
+    0.5 (|V|^2 - 2 <A, M> + <M G, M>): H with A = V W^T, G = W W^T, or W^T with A = (H^T V)^T, G = H^T H.
+    Each column of M (one component's encodings, or one component) is projected to sparseness ``target``;
+    the step is halved until the objective does not rise and grown by 1.2 after a success."""
+
+    def value(M):
+        return 0.5 * (xx - 2.0 * np.einsum("ij,ij->", A, M) + np.einsum("ij,ij->", M @ G, M))
+
+    current, gradient = value(M), M @ G - A
+    while step >= 1e-200:
+        trial = _project_rows((M - step * gradient).T, target).T
+        if value(trial) <= current:
+            return trial, step * 1.2
+        step /= 2.0
+    return M, step
+
+
 class SparseNMF(TransformerMixin, BaseEstimator):
     """NMF with sparseness constraints (Hoyer 2004): V ~ H W, V (n_samples, n_features) >= 0.
 
@@ -173,36 +191,15 @@ class SparseNMF(TransformerMixin, BaseEstimator):
         XWt, WWt = X @ W.T, W @ W.T
         history = [objective(H, XWt, WWt)]
         for _ in range(self.max_iter):
-            # --- encodings H (n, k) ---
+            # --- encodings H (n, k), then components W (k, m) ---
             if sh is not None:
-                gradient = H @ WWt - XWt
-                while True:
-                    trial = _project_rows((H - step_h * gradient).T, sh).T
-                    if objective(trial, XWt, WWt) <= history[-1]:
-                        H, step_h = trial, step_h * 1.2
-                        break
-                    step_h /= 2.0
-                    if step_h < 1e-200:
-                        break
+                H, step_h = _projected_step(H, XWt, WWt, sh, step_h, xx)
             else:
                 H *= XWt / np.maximum(H @ WWt, _EPS)
-            # --- components W (k, m) ---
             HtX, HtH = H.T @ X, H.T @ H
             if sw is not None:
-
-                def w_objective(W, HtX=HtX, HtH=HtH):
-                    return 0.5 * (xx - 2.0 * np.einsum("ij,ij->", HtX, W) + np.einsum("ij,ij->", HtH @ W, W))
-
-                gradient = HtH @ W - HtX
-                current = w_objective(W)
-                while True:
-                    trial = _project_rows(W - step_w * gradient, sw)
-                    if w_objective(trial) <= current:
-                        W, step_w = trial, step_w * 1.2
-                        break
-                    step_w /= 2.0
-                    if step_w < 1e-200:
-                        break
+                Wt, step_w = _projected_step(W.T, HtX.T, HtH, sw, step_w, xx)
+                W = Wt.T
             else:
                 W *= HtX / np.maximum(HtH @ W, _EPS)
             XWt, WWt = X @ W.T, W @ W.T

@@ -19,12 +19,10 @@ from graspflow.decompose.synergies import (
 )
 from graspflow.decompose.temporal import merge_demonstrations, preprocess, rmse_by_primitives
 from graspflow.errors import InputError
-from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26
+from graspflow.hand.joints import CONTACTPOSE23, INNER_HAND_JOINTS
 from graspflow.hand.limits import limit_arrays
 from graspflow.io.artifacts import Column, Table
 from graspflow.taxonomy.postures import movement_postures
-
-INNER_HAND = tuple(j for j in GABICCINI26 if not j.startswith("wrist_"))
 
 
 @dataclass
@@ -42,7 +40,7 @@ def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: Deco
         joints = tuple(j for j in CONTACTPOSE23 if j in angles.columns)
         return angles[list(joints)].dropna().to_numpy(dtype=float), joints
     selection = cfg.postures
-    joints = INNER_HAND
+    joints = INNER_HAND_JOINTS
     if selection.selection == "all":
         frame = angles
         if trials is not None and "label" in trials.columns:
@@ -71,16 +69,15 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
         k = cfg.components
         if method == "pca":
             syn = pca_synergies(X, max(k, min(X.shape)))  # all PCs: Fig. 2 needs the full cumulative curve
-            syn_k = syn
         elif method == "ica":
-            syn = syn_k = ica_synergies(X, k, lower, upper, seed)
+            syn = ica_synergies(X, k, lower, upper, seed)
         elif method == "nmf":
-            syn = syn_k = nmf_synergies(X, k, lower, seed)
+            syn = nmf_synergies(X, k, lower, seed)
         elif method == "nmfsc":
-            syn = syn_k = nmf_synergies(X, k, lower, seed, sparse=cfg.nmfsc_sparseness)
+            syn = nmf_synergies(X, k, lower, seed, sparse=cfg.nmfsc_sparseness)
         else:
-            syn = syn_k = kmeans_prototypes(X, k, seed)
-        result.synergies[method] = syn_k
+            syn = kmeans_prototypes(X, k, seed)
+        result.synergies[method] = syn
         recon = syn.reconstruct(k if method == "pca" else None)
         rmse = float(np.rad2deg(np.sqrt(np.mean((recon - X) ** 2))))
         used = k if method == "pca" else len(syn.components)
@@ -132,6 +129,27 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
             ),
             {"rmse_with_k": Column("rad", "RMS reconstruction error with the first k PCs")},
         )
+    return result
+
+
+def postural_synergies(angles: pd.DataFrame, trials: pd.DataFrame, cfg: DecomposeConfig, seed: int) -> DecomposeResult:
+    """:func:`posture_synergies` of the selected postures, pooled or per subject (tables get a ``subject``
+    column, ``all`` when pooled); the synergies kept for the figures are the first subject's."""
+    keypoints = cfg.postures.source == "keypoint_angles"
+    groups = list(angles.groupby("subject", sort=True)) if cfg.postures.per_subject else [("all", angles)]
+    parts = []
+    for subject, group in groups:
+        X, joints = select_postures(group, trials, cfg, keypoints)
+        parts.append((str(subject), posture_synergies(X, joints, cfg, seed)))
+    first = parts[0][1]
+    result = DecomposeResult(synergies=first.synergies, joints=first.joints)
+    for subject, part in parts:
+        result.summary += [f"{subject}: {line}" if len(parts) > 1 else line for line in part.summary]
+    for name, table in first.tables.items():
+        frame = pd.concat(
+            [part.tables[name].frame.assign(subject=subject) for subject, part in parts], ignore_index=True
+        )
+        result.tables[name] = Table(frame, table.columns)
     return result
 
 

@@ -5,15 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from graspflow.plotting import pyplot
+
 IDENTITY = ["subject", "session", "trial", "frame", "time_s"]
 
 
 def residual_per_marker(residuals: pd.DataFrame):
     """Bar chart of each marker's RMS residual (mm), the marker-level check a mocap user looks at first."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     markers = [c for c in residuals.columns if c not in IDENTITY]
     rms_mm = [float(np.sqrt(np.nanmean(residuals[m].to_numpy(np.float64) ** 2)) * 1000) for m in markers]
@@ -28,10 +27,7 @@ def residual_per_marker(residuals: pd.DataFrame):
 
 def angle_traces(angles: pd.DataFrame, joints: list[str], truth: pd.DataFrame | None = None):
     """Angles (deg) of the first trial against time, with +-2 sd bands (and ground truth if given)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     first = angles[["subject", "session", "trial"]].iloc[0].to_dict()
     trial = angles[(angles[list(first)] == pd.Series(first)).all(axis=1)]

@@ -18,7 +18,7 @@ from graspflow.lab.skin import SkinParameters, lab_marker_layout, marker_positio
 REFERENCE_LABEL = "reference_flat"  # trials-table label of the flat-hand reference posture
 _FLEXION = [k for k, j in enumerate(GABICCINI26) if j.endswith(("mcp_flex", "pip_flex")) and not j.startswith("thumb")]
 # How far the preshape opens the hand beyond the final posture, in family units (size direction).
-_PRESHAPE_OPENING = 1.5  # 4.5 cm wider than the object
+PRESHAPE_OPENING = 1.5  # 4.5 cm wider than the object
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ def simulate_session(
         offset = subject.posture_offset + session_offset + noise
         final = np.clip(kind.posture(coords)[0] + offset, lower, upper)
         opened = coords.copy()
-        opened[0] += _PRESHAPE_OPENING
+        opened[0] += PRESHAPE_OPENING
         entry = np.clip(kind.posture(opened)[0] + offset, lower, upper)
         timeline = GraspTimeline.sample(rng, cfg.picture_s, cfg.interval_s)
         a = blend(t_local, timeline.preshape_start, timeline.closure_start)[:, None]
@@ -152,7 +152,7 @@ def simulate_session(
         positions.append(marker_positions(subject.hand, markers, subject.skin, world, angles))
         phase = timeline.phases(t_local)
         c1 = np.where(phase >= 2, coords[0], np.nan)
-        c1 = np.where(phase == 2, coords[0] + _PRESHAPE_OPENING * (1 - b[:, 0]), c1)
+        c1 = np.where(phase == 2, coords[0] + PRESHAPE_OPENING * (1 - b[:, 0]), c1)
         truth = {
             "trial": np.full(n_per, k + first_trial, dtype=np.int64),
             "frame": np.arange(n_per, dtype=np.int64),

@@ -10,13 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from graspflow.hand.joints import GABICCINI26
+from graspflow.hand.joints import GABICCINI26, INNER_HAND_JOINTS
 from graspflow.hand.limits import limit_arrays
 from graspflow.lab.grasp_types import OBJECTS, family_coordinates, grasp_type
-from graspflow.lab.mocap import _PRESHAPE_OPENING
+from graspflow.lab.mocap import PRESHAPE_OPENING
 from graspflow.lab.movement import minimum_jerk
-
-INNER_HAND = tuple(j for j in GABICCINI26 if not j.startswith("wrist_"))
 
 
 def closing_postures(
@@ -29,7 +27,7 @@ def closing_postures(
 ) -> pd.DataFrame:
     """``movements`` x ``frames`` postures: ``movement``, ``step``, ``label`` and the 24 inner-hand joints."""
     lower, upper = limit_arrays(GABICCINI26)
-    inner = [GABICCINI26.index(j) for j in INNER_HAND]
+    inner = [GABICCINI26.index(j) for j in INNER_HAND_JOINTS]
     s = minimum_jerk(np.linspace(0.0, 1.0, frames))[:, None]
     offset = np.deg2rad(rng.normal(0.0, 3.0, len(GABICCINI26)))  # one subject
     blocks, labels = [], []
@@ -38,14 +36,14 @@ def closing_postures(
         kind = grasp_type(obj.grasp_type)
         coords = family_coordinates(obj, rng)
         opened = coords.copy()
-        opened[0] += _PRESHAPE_OPENING
+        opened[0] += PRESHAPE_OPENING
         noise = offset + np.deg2rad(rng.normal(0.0, trial_noise_deg, len(GABICCINI26)))
         final = np.clip(kind.posture(coords)[0] + noise, lower, upper)
         entry = np.clip(kind.posture(opened)[0] + noise, lower, upper)
         path = entry + s * (final - entry) + np.deg2rad(rng.normal(0.0, jitter_deg, (frames, len(GABICCINI26))))
         blocks.append(path[:, inner])
         labels += [obj.grasp_type] * frames
-    frame = pd.DataFrame(np.vstack(blocks), columns=list(INNER_HAND))
+    frame = pd.DataFrame(np.vstack(blocks), columns=list(INNER_HAND_JOINTS))
     frame.insert(0, "label", labels)
     frame.insert(0, "step", np.tile(np.arange(frames), movements))
     frame.insert(0, "movement", np.repeat(np.arange(movements), frames))

@@ -87,32 +87,29 @@ def covariance_sigma(X: np.ndarray, scale: float = 0.75, norm: str = "mean_varia
     return scale * float(np.sqrt(value))
 
 
-def subspace_from_moments(
-    count: int, total: np.ndarray, scatter: np.ndarray, dimension: int, only_needed: bool = False
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean, top-``dimension`` basis and RMS error at every dimension from a set's sums.
-
-    ``total`` = sum of the points, ``scatter`` = sum of their outer products; growing an eigenspace then
-    only adds the new points' sums (no SVD of all members per step). rho(d)^2 is the variance left in
-    the directions after the first d (Eq. 2 with the projection error), for d = 0 .. min(count-1, D);
-    ``only_needed`` allows rho to stop at ``dimension`` (no eigendecomposition for an order-0 space).
-    """
+def _covariance(count: int, total: np.ndarray, scatter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and (biased) covariance of a set from its sums: ``total`` = sum of the points, ``scatter`` = sum
+    of their outer products. Growing an eigenspace then only adds the new points' sums (no SVD of all
+    members per step)."""
     mean = total / count
-    cov = scatter / count - np.outer(mean, mean)
-    if dimension == 0 and only_needed:  # an order-0 space is its mean; its error is the trace
-        return mean, np.empty((0, len(mean))), np.array([np.sqrt(max(np.trace(cov), 0.0))])
-    values, vectors = np.linalg.eigh(cov)
-    values, vectors = np.maximum(values[::-1], 0.0), vectors[:, ::-1]
-    rank = min(count - 1, len(mean))
-    tail = np.cumsum(values[::-1])[::-1]  # tail[d] = sum of eigenvalues from d on
-    rho_by_dimension = np.sqrt(np.r_[tail, 0.0][: rank + 1])
-    return mean, vectors[:, :dimension].T.copy(), rho_by_dimension
+    return mean, scatter / count - np.outer(mean, mean)
+
+
+def subspace_from_moments(
+    count: int, total: np.ndarray, scatter: np.ndarray, dimension: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and top-``dimension`` orthonormal basis (rows) of a set, from its sums."""
+    mean, cov = _covariance(count, total, scatter)
+    if dimension == 0:  # an order-0 space is its mean
+        return mean, np.empty((0, len(mean)))
+    vectors = np.linalg.eigh(cov)[1][:, ::-1]
+    return mean, vectors[:, :dimension].T.copy()
 
 
 def _rms_errors(count: int, total: np.ndarray, scatter: np.ndarray, upto: int) -> np.ndarray:
-    """rho(0..upto) from a set's sums; rho(0) needs only the trace (most steps are of order-0 seeds)."""
-    mean = total / count
-    cov = scatter / count - np.outer(mean, mean)
+    """rho(0..upto) (Eq. 2): rho(d)^2 is the variance left after the first d directions, d <= min(count-1, D).
+    rho(0) needs only the trace (most steps are of order-0 seeds)."""
+    mean, cov = _covariance(count, total, scatter)
     if upto == 0:
         return np.array([np.sqrt(max(np.trace(cov), 0.0))])
     values = np.maximum(np.linalg.eigvalsh(cov)[::-1], 0.0)
@@ -120,21 +117,13 @@ def _rms_errors(count: int, total: np.ndarray, scatter: np.ndarray, upto: int) -
     return np.sqrt(tail[: upto + 1])
 
 
-def fit_subspace(X: np.ndarray, members: np.ndarray, dimension: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean, top-``dimension`` basis and the RMS error at every dimension of the members of X."""
-    points = X[members]
-    return subspace_from_moments(len(members), points.sum(axis=0), points.T @ points, dimension)
-
-
 def refit(space: Eigenspace, X: np.ndarray) -> Eigenspace:
     """Recompute sums, mean, basis and rho from the members at the space's dimension."""
     points = X[space.members]
     space.total, space.scatter = points.sum(axis=0), points.T @ points
     space.dimension = min(space.dimension, max(space.size - 1, 0), X.shape[1])
-    space.mean, space.basis, rho = subspace_from_moments(
-        space.size, space.total, space.scatter, space.dimension, only_needed=True
-    )
-    space.rho = float(rho[space.dimension])
+    space.mean, space.basis = subspace_from_moments(space.size, space.total, space.scatter, space.dimension)
+    space.rho = float(_rms_errors(space.size, space.total, space.scatter, space.dimension)[space.dimension])
     return space
 
 
@@ -269,7 +258,7 @@ def grow_once(space: Eigenspace, X: np.ndarray, candidates: np.ndarray, limits: 
     held = space.members if space.held is None else space.held
     space.members = np.sort(np.concatenate([space.members, candidates]))  # candidates are non-members
     space.total, space.scatter, space.dimension, space.rho = total, scatter, d, float(rho[d])
-    space.mean, space.basis, _ = subspace_from_moments(count, total, scatter, d, only_needed=True)
+    space.mean, space.basis = subspace_from_moments(count, total, scatter, d)
     novel = candidates[~_sorted_contains(held, candidates)]
     if novel.size:
         space.held = np.sort(np.concatenate([held, novel]))

@@ -5,22 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from graspflow.hand.drawing import draw_hand, hand_keypoints
-from graspflow.taxonomy.postures import INNER_HAND
+from graspflow.hand.joints import INNER_HAND_JOINTS
+from graspflow.plotting import pyplot
 from graspflow.taxonomy.run import SubjectTaxonomy
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def delta_histograms(subjects: list[SubjectTaxonomy], pca_components: int):
     """Histograms of delta with Multiple Eigenspaces and with PCA, side by side per subject (Fig. 5)."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(len(subjects), 2, figsize=(8, 2.6 * len(subjects)), squeeze=False, sharex=True)
     top = max(float(np.nanmax(np.r_[s.me_delta, s.pca_delta])) for s in subjects)
     bins = np.linspace(0.0, top, 30)
@@ -42,7 +34,7 @@ def delta_histograms(subjects: list[SubjectTaxonomy], pca_components: int):
 
 def eigenspace_extremes(subjects: list[SubjectTaxonomy], per_subject: int = 6):
     """For each 1-D eigenspace, the hand at both extremes of its postures' range (Figs. 1, 3, 4)."""
-    plt = _plt()
+    plt = pyplot()
     picks = []
     for s in subjects:
         lines = [j for j in range(s.model.n_eigenspaces_) if s.model.dimensions_[j] == 1]
@@ -59,7 +51,7 @@ def eigenspace_extremes(subjects: list[SubjectTaxonomy], per_subject: int = 6):
     for index, (s, j) in enumerate(picks):
         low, high = s.coordinate_ranges[j]
         ends = s.model.means_[j] + np.array([[low[0]], [high[0]]]) @ s.model.bases_[j]
-        points = hand_keypoints(ends, INNER_HAND)
+        points = hand_keypoints(ends, INNER_HAND_JOINTS)
         for col in range(2):
             ax = fig.add_subplot(rows, 2 * pairs_per_row, 2 * index + col + 1, projection="3d")
             title = f"{s.subject} E{j} {s.names[j]} (n={len(s.model.members_[j])})" if col == 0 else "other end"
@@ -70,7 +62,7 @@ def eigenspace_extremes(subjects: list[SubjectTaxonomy], per_subject: int = 6):
 
 def eigenspace_sizes(subjects: list[SubjectTaxonomy]):
     """Size and dimension of every eigenspace, per subject."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(subjects), figsize=(4.2 * len(subjects), 3.2), squeeze=False)
     colours = {1: "#4c72b0", 2: "#dd8452", 3: "#55a868"}
     for ax, s in zip(axes[0], subjects, strict=True):

@@ -15,9 +15,7 @@ import pandas as pd
 from scipy.signal import savgol_filter
 
 from graspflow.errors import InputError
-from graspflow.hand.joints import GABICCINI26
-
-INNER_HAND = tuple(j for j in GABICCINI26 if not j.startswith("wrist_"))  # the 24 joints seed 000 analyses
+from graspflow.hand.joints import INNER_HAND_JOINTS
 
 
 @dataclass(frozen=True)
@@ -85,7 +83,7 @@ def movement_postures(
     frames_per_movement: int = 20,
     closing_only: bool = False,
     exclude_labels: tuple[str, ...] = (),
-    joints: tuple[str, ...] = INNER_HAND,
+    joints: tuple[str, ...] = INNER_HAND_JOINTS,
 ) -> pd.DataFrame:
     """``frames_per_movement`` postures per trial: identity columns, ``label``, ``step`` (0..N-1) and the joints."""
     missing = [j for j in joints if j not in joint_angles.columns]

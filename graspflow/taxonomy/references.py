@@ -9,8 +9,8 @@ import numpy as np
 import yaml
 
 from graspflow.errors import ConfigError
+from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.taxonomy.config import BUILT_IN_REFERENCES as _BUILT_IN
-from graspflow.taxonomy.postures import INNER_HAND
 
 _FINGERS = ("index", "middle", "ring", "little")
 _THUMB = ("cmc_flex", "cmc_abd", "cmc_rot", "mcp_flex", "mcp_abd", "ip_flex")
@@ -21,7 +21,7 @@ class ReferencePosture:
     name: str
     taxonomy: str
     kind: str
-    posture: np.ndarray  # (24,) radians, INNER_HAND order
+    posture: np.ndarray  # (24,) radians, INNER_HAND_JOINTS order
     aliases: tuple[str, ...] = ()
 
     def answers_to(self, label: str) -> bool:
@@ -39,7 +39,7 @@ class ReferenceSet:
 
 
 def _posture(name: str, spec: dict, where: str) -> np.ndarray:
-    degrees = dict.fromkeys(INNER_HAND, 0.0)
+    degrees = dict.fromkeys(INNER_HAND_JOINTS, 0.0)
     fingers = spec.get("fingers", [0, 0, 0])
     for digit in _FINGERS:
         values = fingers.get(digit) if isinstance(fingers, dict) else fingers
@@ -58,10 +58,10 @@ def _posture(name: str, spec: dict, where: str) -> np.ndarray:
         raise ConfigError(f"{where}: types: {name}: thumb: need the 6 values {list(_THUMB)}")
     for joint, value in zip(_THUMB, thumb, strict=True):
         degrees[f"thumb_{joint}"] = float(value)
-    unknown = [k for k in degrees if k not in INNER_HAND]
+    unknown = [k for k in degrees if k not in INNER_HAND_JOINTS]
     if unknown:
         raise ConfigError(f"{where}: types: {name}: unknown joint {unknown[0]!r}")
-    return np.deg2rad([degrees[j] for j in INNER_HAND])
+    return np.deg2rad([degrees[j] for j in INNER_HAND_JOINTS])
 
 
 def load_references(name_or_path: str, base_dir: Path | None = None) -> ReferenceSet:

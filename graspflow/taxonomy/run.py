@@ -11,10 +11,11 @@ from sklearn.decomposition import PCA
 from sklearn.metrics import adjusted_rand_score, homogeneity_completeness_v_measure
 from sklearn.mixture import GaussianMixture
 
+from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.io.artifacts import Column, Table
 from graspflow.taxonomy.config import TaxonomyConfig
 from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
-from graspflow.taxonomy.postures import INNER_HAND, movement_postures
+from graspflow.taxonomy.postures import movement_postures
 from graspflow.taxonomy.references import ReferenceSet, distances_to_segment
 
 IDENTITY = ["subject", "session", "trial", "frame"]
@@ -81,7 +82,7 @@ def analyse_subject(
     family_dimensions: dict[str, int] | None,
 ) -> tuple[SubjectTaxonomy, dict[str, pd.DataFrame]]:
     """Multiple Eigenspaces on one subject's postures, named after the reference set, with baselines."""
-    X = postures[list(INNER_HAND)].to_numpy(dtype=float)
+    X = postures[list(INNER_HAND_JOINTS)].to_numpy(dtype=float)
     movements = postures.groupby(["session", "trial"], sort=False).ngroup().to_numpy()
     model = _estimator(cfg).fit(X, groups=movements)
     labels = model.labels_
@@ -94,10 +95,13 @@ def analyse_subject(
     matrix = references.matrix()
     true = postures["label"].to_numpy().astype(str)
     has_truth = bool(np.all(true != ""))
+    # Each posture's coordinates in the eigenspace that holds it (NaN beyond its dimension, or in none).
+    coordinates = np.full((len(X), max(int(model.dimensions_.max(initial=0)), 1)), np.nan)
     for j in range(model.n_eigenspaces_):
         members = model.members_[j]
-        coordinates = (X[members] - model.means_[j]) @ model.bases_[j].T
-        low, high = coordinates.min(axis=0), coordinates.max(axis=0)
+        own = (X[members] - model.means_[j]) @ model.bases_[j].T
+        coordinates[members, : model.dimensions_[j]] = own
+        low, high = own.min(axis=0), own.max(axis=0)
         ranges.append((low, high))
         distance = distances_to_segment(matrix, model.means_[j], model.bases_[j], low, high)
         order = np.argsort(distance)
@@ -130,7 +134,7 @@ def analyse_subject(
                     "vector": "mean" if k == 0 else f"direction_{k}",
                     "coordinate_min": np.nan if k == 0 else float(low[k - 1]),
                     "coordinate_max": np.nan if k == 0 else float(high[k - 1]),
-                    **dict(zip(INNER_HAND, vector, strict=True)),
+                    **dict(zip(INNER_HAND_JOINTS, vector, strict=True)),
                 }
             )
 
@@ -139,10 +143,6 @@ def analyse_subject(
     assignments["delta"] = np.where(labels >= 0, model.delta_, np.nan)
     assignments["nearest_delta"] = me_delta
     assignments["pca_delta"] = pca_delta
-    coordinates = np.full((len(X), max(int(model.dimensions_.max(initial=0)), 1)), np.nan)
-    for j in range(model.n_eigenspaces_):
-        m = model.members_[j]
-        coordinates[m, : model.dimensions_[j]] = (X[m] - model.means_[j]) @ model.bases_[j].T
     for k in range(coordinates.shape[1]):
         assignments[f"coordinate_{k + 1}"] = coordinates[:, k]
 
@@ -198,7 +198,7 @@ _COLUMNS = {
         "vector": Column("", "mean posture, or the k-th orthonormal direction"),
         "coordinate_min": Column("rad", "smallest coordinate of its postures along this direction"),
         "coordinate_max": Column("rad", "largest coordinate of its postures along this direction"),
-        **{j: Column("rad", "posture or direction component") for j in INNER_HAND},
+        **{j: Column("rad", "posture or direction component") for j in INNER_HAND_JOINTS},
     },
     "assignments": {
         "step": Column("", "index of the posture within its movement (0 .. frames_per_movement-1)"),
