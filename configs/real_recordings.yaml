@@ -14,7 +14,8 @@ ingest:
 fit:
   layout: dfki_qualisys13
   reference_label: null
-  calibration: {frames: 40}
+  # Marker placement on this hand is unknown (no protocol): looser offset priors than the lab's.
+  calibration: {frames: 40, offset_prior_mm: [10, 3, 3]}
 decompose:
   methods: [pca, ica]             # seed 001 on the ContactPose hands (few: 3 grasps)
   components: 3

@@ -8,7 +8,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from graspflow.errors import ConfigError
 from graspflow.fit.calibration import calibrate
-from graspflow.fit.ekf import predict, update
+from graspflow.fit.ekf import predict, smooth, update
 from graspflow.fit.evaluate import angle_errors_deg, rmse_deg
 from graspflow.hand.model import LENGTH_SEGMENTS, HandGeometry, HandModel, limits_tree
 from graspflow.io.artifacts import read_table
@@ -74,11 +74,42 @@ def test_ekf_step_equals_filterpy(model):
     ours_x, ours_P = x.copy(), P.copy()
     predict(ours_x, ours_P, dt, accel)
     points, jac = model.points_and_jacobian(ours_x[:n], arrays)
-    nis = update(ours_x, ours_P, np.ascontiguousarray(jac), z - points.ravel(), r2)
+    nis, _, _ = update(ours_x, ours_P, np.ascontiguousarray(jac), z - points.ravel(), r2)
     np.testing.assert_allclose(ours_x, reference.x, rtol=0, atol=1e-9)
     np.testing.assert_allclose(ours_P, reference.P, rtol=0, atol=1e-9)
     assert nis == pytest.approx(reference.y @ np.linalg.solve(reference.S, reference.y), rel=1e-9)
     assert np.allclose(ours_P, ours_P.T) and np.linalg.eigvalsh(ours_P).min() > 0
+
+
+def test_smoother_equals_filterpys_rts_smoother():
+    """graspflow's adjoint-form smoother against filterpy's textbook Rauch-Tung-Striebel smoother on
+    one filter run with random Jacobians, missing frames and joint-limit clamps."""
+    from filterpy.kalman import rts_smoother
+
+    rng = np.random.default_rng(5)
+    n, T, dt, r2 = 5, 2000, 0.01, 0.002**2
+    accel = rng.uniform(1.0, 30.0, n) ** 2
+    x, P = rng.normal(0, 0.3, 2 * n), np.eye(2 * n) * 0.05
+    x_filt, P_filt = np.empty((T, 2 * n)), np.empty((T, 2 * n, 2 * n))
+    x_pred, P_pred = np.empty((T, 2 * n)), np.empty((T, 2 * n, 2 * n))
+    gain_C, gain_g = np.zeros((T, n, n)), np.zeros((T, n))
+    for t in range(T):
+        predict(x, P, dt, accel)
+        x_pred[t], P_pred[t] = x, P
+        if t % 17 != 3:  # now and then no marker is seen
+            jac = rng.normal(size=(9, n))
+            _, gain_C[t], gain_g[t] = update(x, P, jac, rng.normal(0, 0.01, 9), r2)
+        if t % 11 == 5:  # the filter clamps an angle at a limit and stops its velocity
+            x[1], x[n + 1] = 0.2, 0.0
+        x_filt[t], P_filt[t] = x, P
+    F = np.block([[np.eye(n), dt * np.eye(n)], [np.zeros((n, n)), np.eye(n)]])
+    q = np.diag(accel)
+    Q = np.block([[q * dt**4 / 4, q * dt**3 / 2], [q * dt**3 / 2, q * dt**2]])
+    reference_x, _, _, _ = rts_smoother(x_filt, P_filt, [F] * T, [Q] * T)
+    unbounded = np.full(2 * n, np.inf)
+    ours_x = smooth(x_filt, x_pred, P_pred, gain_C, gain_g, dt, -unbounded, unbounded)
+    np.testing.assert_allclose(ours_x, reference_x, rtol=0, atol=1e-9)
+    assert np.abs(ours_x - x_filt).max() > 1e-3  # smoothing did change the states
 
 
 def test_calibration_recovers_a_known_hand(model):
@@ -154,8 +185,9 @@ def test_lab_fit_accuracy_and_outputs(lab_fits):
     angles = fitted["joint_angles"]
     assert len(angles) == 4 * 5760  # the reference trial is used for calibration, not fitted
     errors = angle_errors_deg(angles, lab_fits["truth"])
-    # Measured: 4.7 deg over the 24 inner-hand joints (the issue's target is 2 deg; see the notes).
-    assert rmse_deg(errors) < 6.0
+    # Measured: 3.9 deg over the 24 inner-hand joints on these 4 grasps and 30 calibration frames (the
+    # default lab, 2 x 2 x 57 grasps and 60 frames: 1.84 deg; the issue asks for 2).
+    assert rmse_deg(errors) < 5.0
     residuals = fitted["residuals"].drop(columns=["subject", "session", "trial", "frame", "time_s"]).to_numpy()
     assert np.sqrt(np.nanmean(residuals**2)) < 0.0015  # <= 1.5 mm RMS
     lower, upper = limits_tree()
@@ -258,10 +290,16 @@ def test_ekf_and_ukf_track_a_known_movement():
         assert np.sqrt(np.mean(error**2)) < 2.0
         assert np.sqrt(np.nanmean(fit.residual_m**2)) < 0.0009
     assert np.rad2deg(np.abs(ekf_fit.q[40:] - ukf_fit.q[40:])[:, 6:]).max() < 3.0
-    smoothed = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), FilterSettings(smoother=True))
-    smooth_error = np.sqrt(np.mean(np.rad2deg(smoothed.q[40:, 8:] - truth[40:, 8:]) ** 2))
-    filter_error = np.sqrt(np.mean(np.rad2deg(ekf_fit.q[40:, 8:] - truth[40:, 8:]) ** 2))
-    assert smooth_error < filter_error  # the RTS smoother uses the future too
+
+    def error(fit):
+        return np.sqrt(np.mean(np.rad2deg(fit.q[40:, 8:] - truth[40:, 8:]) ** 2))
+
+    smoothing = FilterSettings(smoother=True)
+    ekf_smoothed = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), smoothing)
+    ukf_smoothed = fit_trial_ukf(model, points, 480.0, np.arange(32), np.zeros(32), smoothing)
+    # The RTS smoother uses the future too; the EKF's adjoint form and filterpy's unscented one agree.
+    assert error(ekf_smoothed) < 0.9 * error(ekf_fit) and error(ukf_smoothed) < 0.9 * error(ukf_fit)
+    assert np.rad2deg(np.abs(ekf_smoothed.q[40:] - ukf_smoothed.q[40:])[:, 6:]).max() < 3.0
 
 
 def test_divergence_restarts_the_filter_from_a_static_fit():

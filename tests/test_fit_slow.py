@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from typer.testing import CliRunner
 
 from graspflow.fit.evaluate import angle_errors_deg, rmse_deg
 from graspflow.io.artifacts import read_table
@@ -11,25 +12,37 @@ from tests.conftest import lab_mocap_fit_config
 
 pytestmark = pytest.mark.slow
 
+VARIANTS = {
+    "default": "{keypoints: false}",
+    "no_soft_tissue": "{keypoints: false, calibration: {soft_tissue: false}}",
+    "filter_only": "{keypoints: false, filter: {smoother: false}}",
+}
 
-def test_soft_tissue_compensation_lowers_the_error_by_a_third(tmp_path, runner):
+
+@pytest.fixture(scope="module")
+def session_errors(tmp_path_factory):
+    """Joint-angle RMSE (deg) of one 57-grasp lab session fitted three ways."""
+    root = tmp_path_factory.mktemp("slow_fit")
     errors = {}
-    for sta in ("true", "false"):
-        config = tmp_path / f"{sta}.yaml"
-        config.write_text(
-            lab_mocap_fit_config(
-                tmp_path,
-                run_dir=tmp_path / f"run_{sta}",
-                objects=57,
-                seed=0,
-                fit=f"{{keypoints: false, calibration: {{soft_tissue: {sta}}}}}",
-            )
-        )
-        result = runner.invoke(app, ["run", str(config), "-q"])
+    for name, fit in VARIANTS.items():
+        config = root / f"{name}.yaml"
+        config.write_text(lab_mocap_fit_config(root, run_dir=root / f"run_{name}", objects=57, seed=0, fit=fit))
+        result = CliRunner().invoke(app, ["run", str(config), "-q"])
         assert result.exit_code == 0, result.output
-        fitted = read_table(tmp_path / f"run_{sta}" / "fit" / "joint_angles.parquet")
-        truth = read_table(tmp_path / "data" / "mocap" / "truth_angles.parquet")
-        errors[sta] = rmse_deg(angle_errors_deg(fitted, truth))
-    # Measured on the default lab (2 subjects x 2 sessions): 2.16 deg with, 6.36 deg without.
-    assert errors["true"] < 0.7 * errors["false"]
-    assert errors["true"] < 3.0
+        fitted = read_table(root / f"run_{name}" / "fit" / "joint_angles.parquet")
+        truth = read_table(root / "data" / "mocap" / "truth_angles.parquet")
+        errors[name] = rmse_deg(angle_errors_deg(fitted, truth))
+    return errors
+
+
+def test_soft_tissue_compensation_lowers_the_error_by_a_third(session_errors):
+    # Measured on this session: 2.43 deg with. On the default lab (2 subjects x 2 sessions, before the
+    # smoother was on): 2.16 deg with, 6.36 deg without.
+    assert session_errors["default"] < 0.7 * session_errors["no_soft_tissue"]
+    assert session_errors["default"] < 2.75
+
+
+def test_the_smoother_lowers_the_error(session_errors):
+    # The forward filter lags fast closing movements; the smoother uses the frames after each one too.
+    # Measured on this session: 2.43 deg smoothed, 2.48 filtered (default lab: 1.84 vs 1.93).
+    assert session_errors["default"] < 0.99 * session_errors["filter_only"]

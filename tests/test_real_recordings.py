@@ -8,7 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from graspflow.hand.joints import ICUB9, OPENPOSE21
+from graspflow.hand.joints import GABICCINI26, ICUB9, OPENPOSE21
+from graspflow.hand.limits import limit_arrays
 from graspflow.io.artifacts import read_table
 from graspflow.io.contactpose import (
     find_annotation_files,
@@ -127,7 +128,7 @@ ingest:
 fit:
   layout: dfki_qualisys13
   reference_label: null
-  calibration: {{frames: 40}}
+  calibration: {{frames: 40, offset_prior_mm: [10, 3, 3]}}
   executor: {{kind: joblib, workers: 1}}
 """)
     result = runner.invoke(app, ["run", str(config), "-q"])
@@ -138,9 +139,11 @@ fit:
     assert angles["nis"].median() < 2.0  # no divergence: innovations stay consistent with the noise model
     residuals = read_table(out / "residuals.parquet")
     rms_mm = {m: float(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) * 1000) for m in markers}
-    # Measured 0.8-4.4 mm per marker, 2.1 mm overall (the issue's target is 3 mm on the finger markers;
-    # the little and thumb tips are above it).
-    assert max(rms_mm.values()) < 5.5 and np.mean(list(rms_mm.values())) < 2.5
+    # Measured 0.4-2.5 mm per marker (ring tip the largest); the target is 3 mm on the finger markers.
+    assert max(rms_mm.values()) < 3.0 and np.mean(list(rms_mm.values())) < 1.5
+    lower, upper = limit_arrays(GABICCINI26)
+    fitted = angles[list(GABICCINI26)].to_numpy()
+    assert ((fitted >= lower - 1e-9) & (fitted <= upper + 1e-9)).all()  # no joint outside its limits
     keypoints = read_table(out / "keypoint_angles.parquet")
     assert len(keypoints) == 5
     assert (keypoints["residual_rms_m"] < 0.005).all()  # <= 5 mm per ContactPose hand

@@ -14,10 +14,12 @@ from graspflow.taxonomy.eigenspaces import (
     MultipleEigenspaces,
     Thresholds,
     best_candidates,
+    candidates_for,
     covariance_sigma,
     errors_to_all,
     grow_once,
     make_seeds,
+    posture_blocks,
     reconstruction_errors,
     reduce_datapoints,
     refit,
@@ -146,6 +148,33 @@ def test_growing_is_exhausted_when_no_datapoint_is_under_delta_th():
 
 
 # --- datapoint reduction (3.3.1) --------------------------------------------------------------------
+def test_block_bounds_give_the_candidates_of_the_full_scan():
+    """Candidates of every eigenspace after one cycle on lab postures: the block-pruned search (delta is
+    1-Lipschitz, so a far block holds no candidate) returns exactly the full scan's."""
+    from scipy.spatial import cKDTree
+
+    from graspflow.lab.postures import closing_postures
+
+    frame = closing_postures(150, np.random.default_rng(3))
+    X = frame[list(INNER_HAND_JOINTS)].to_numpy()
+    model = MultipleEigenspaces(max_cycles=1).fit(X, groups=frame["movement"].to_numpy())
+    spaces = [
+        refit(Eigenspace(members=m, dimension=int(d)), X)
+        for m, d in zip(model.members_, model.dimensions_, strict=True)
+    ]
+    assert sum(s.dimension > 0 for s in spaces) >= 20
+    norms, tree = np.einsum("ij,ij->i", X, X), cKDTree(X)
+    full = candidates_for(spaces, X, norms, tree, model.thresholds_)
+    blocks = posture_blocks(X, leaf_size=32)
+    assert sorted(np.concatenate([blocks.rows_of(np.array([b])) for b in range(len(blocks.radii))])) == list(
+        range(len(X))
+    )
+    pruned = candidates_for(spaces, X, norms, tree, model.thresholds_, blocks)
+    assert sum(len(c) for c in full) > 1000
+    for a, b in zip(full, pruned, strict=True):
+        np.testing.assert_array_equal(np.sort(a), np.sort(b))
+
+
 def test_reduction_keeps_each_posture_in_its_two_best_eigenspaces_and_lowers_dimensions():
     rng = np.random.default_rng(3)
     X = np.vstack([rng.normal(0, 0.01, (6, 3)), _line_points(10, offset=np.array([0.0, 0.3, 0.0]))])

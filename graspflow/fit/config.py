@@ -22,12 +22,12 @@ class CalibrationSettings(StrictModel):
 class FilterConfig(StrictModel):
     method: Literal["ekf", "ukf"] = Field("ekf", description="ukf: filterpy's UnscentedKalmanFilter, ~100x slower")
     marker_sd_mm: PositiveFloat = 1.5
-    accel_sd_joint: PositiveFloat = Field(400.0, description="rad/s^2")
+    accel_sd_joint: PositiveFloat = Field(100.0, description="rad/s^2")
     accel_sd_position: PositiveFloat = Field(10.0, description="m/s^2")
     accel_sd_orientation: PositiveFloat = Field(200.0, description="rad/s^2")
     gate: PositiveFloat = Field(25.0, description="normalised innovation squared that counts as divergence")
     min_root_markers: int = Field(3, ge=0, description="fewer rigid palm/forearm markers: frame flagged")
-    smoother: bool = Field(False, description="Rauch-Tung-Striebel smoother after the filter")
+    smoother: bool = Field(True, description="Rauch-Tung-Striebel smoother after the filter (off: filter only)")
 
 
 class JoblibExecutor(StrictModel):

@@ -54,7 +54,10 @@ def predict(x, P, dt, accel_var):
 
 @njit(cache=True)
 def update(x, P, J, y, r2):
-    """Information-form EKF update with residual y (3m,) and Jacobian J (3m, n). Returns y^T S^-1 y."""
+    """Information-form EKF update with residual y (3m,) and Jacobian J (3m, n).
+
+    Returns ``(y^T S^-1 y, C, g)`` with ``C = J^T S^-1 J`` and ``g = J^T S^-1 y``: all the smoother
+    needs to know of this frame's measurement."""
     n = J.shape[1]
     M = J.T @ J / r2
     w = J.T @ y / r2
@@ -75,7 +78,7 @@ def update(x, P, J, y, r2):
             s = 0.5 * (P[i, j] + P[j, i])
             P[i, j] = s
             P[j, i] = s
-    return (y @ y) / r2 - w @ (Pqq @ g)
+    return (y @ y) / r2 - w @ (Pqq @ g), C, g
 
 
 @njit(cache=True)
@@ -103,11 +106,13 @@ def run_filter(
     sta_joint,
     sta,
     ancestors,
-    store_covariance,
+    store_for_smoother,
     x_filt,
-    P_filt,
+    var_filt,
     x_pred,
     P_pred,
+    gain_C,
+    gain_g,
     nis,
     n_seen,
     flags,
@@ -116,7 +121,9 @@ def run_filter(
 
     Z (T, p, 3) marker positions; visible (T, p) bool; q_full (n_joints,) values of locked joints;
     free (n,) tree indices of the free joints; flags[t] = 1 when fewer than ``min_root`` markers
-    fix the palm pose in frame t (the pose then follows the motion model only).
+    fix the palm pose in frame t (the pose then follows the motion model only). ``var_filt`` gets
+    the diagonal of P; with ``store_for_smoother`` the predictions and each update's (C, g) are kept
+    for :func:`smooth`.
     """
     T = Z.shape[0]
     n = free.shape[0]
@@ -124,7 +131,7 @@ def run_filter(
     bad_run = 0
     for t in range(T):
         predict(x, P, dt, accel_var)
-        if store_covariance:
+        if store_for_smoother:
             x_pred[t] = x
             P_pred[t] = P
         for i in range(n):
@@ -151,7 +158,10 @@ def run_filter(
                     for i in range(n):
                         J[3 * k + a, i] = jac[3 * p + a, free[i]]
                 k += 1
-            d2 = update(x, P, J, y, r2)
+            d2, C, g = update(x, P, J, y, r2)
+            if store_for_smoother:
+                gain_C[t] = C
+                gain_g[t] = g
             nis[t] = d2 / (3 * m)
             if nis[t] > gate:
                 bad_run += 1
@@ -159,6 +169,9 @@ def run_filter(
                 bad_run = 0
         else:
             nis[t] = np.nan
+            if store_for_smoother:
+                gain_C[t] = 0.0
+                gain_g[t] = 0.0
         # Joint limits: clamp the angle and stop its velocity where it would leave the range.
         for i in range(n):
             if x[i] < lower[i]:
@@ -170,37 +183,87 @@ def run_filter(
                 if x[n + i] > 0:
                     x[n + i] = 0.0
         x_filt[t] = x
-        if store_covariance:
-            P_filt[t] = P
-        else:
-            for i in range(n):
-                P_filt[t, i, i] = P[i, i]
+        for i in range(2 * n):
+            var_filt[t, i] = P[i, i]
         if bad_run >= 10:
             return t
     return -1
 
 
 @njit(cache=True)
-def rts_smooth(x_filt, P_filt, x_pred, P_pred, dt, lower, upper):
-    """Rauch-Tung-Striebel smoother for the constant-velocity model (x_pred/P_pred at t are the
-    predictions for frame t). Returns smoothed states and the diagonal of their covariance."""
+def smooth(x_filt, x_pred, P_pred, gain_C, gain_g, dt, lower, upper):
+    """Rauch-Tung-Striebel smoothing of one filter run's states, in the adjoint (Bryson-Frazier) form.
+
+    The RTS gain A_t = P_f F^T P_p(t+1)^-1 needs a 2n x 2n factorisation per frame. With the adjoint
+    lambda_t = F^T P_p(t+1)^-1 (x_p(t+1) - x_s(t+1)) the same smoothed states follow from what each
+    update already computed (C = J^T S^-1 J, g = J^T S^-1 y), in O(n^2) per frame:
+
+        x_s(t)       = x_f(t) - P_f(t) lambda_t,      P_f = P_p - G C G^T,  G = P_p[:, :n]
+        mu_t         = lambda_t - E (g + C G^T lambda_t) - P_p^-1 c_t
+        lambda_{t-1} = F^T mu_t
+
+    (E: the first n coordinates, the angles; c_t: the change the joint-limit clamp made to x_f, so a
+    solve happens only on clamped frames.) The adjoint's information matrix, which would give the
+    smoothed covariances the same way, is numerically unstable here (its error grows about 3x per
+    frame at 480 Hz), so covariances are not smoothed. Returns the smoothed states, with angles that
+    left their limits projected back (:func:`project_to_limits`).
+    """
     T, dim = x_filt.shape
     n = dim // 2
-    F = np.eye(dim)
-    for i in range(n):
-        F[i, n + i] = dt
-    xs = x_filt.copy()
-    var = np.empty((T, dim))
-    Ps = P_filt[T - 1].copy()
-    for i in range(dim):
-        var[T - 1, i] = Ps[i, i]
-    for t in range(T - 2, -1, -1):
-        # A = P_f F^T P_p^-1, solved as P_p A^T = F P_f (both symmetric).
-        A = np.linalg.solve(P_pred[t + 1], F @ P_filt[t]).T
-        xs[t] = x_filt[t] + A @ (xs[t + 1] - x_pred[t + 1])
-        Ps = P_filt[t] + A @ (Ps - P_pred[t + 1]) @ A.T
+    xs = np.empty_like(x_filt)
+    lam = np.zeros(dim)
+    for t in range(T - 1, -1, -1):
+        Pp = P_pred[t]
+        G = np.ascontiguousarray(Pp[:, :n])
+        g = gain_g[t]
+        CGl = gain_C[t] @ (G.T @ lam)
+        xs[t] = x_filt[t] - (Pp @ lam - G @ CGl)
+        mu = lam.copy()
+        mu[:n] -= g + CGl
+        clamp = x_filt[t] - (x_pred[t] + G @ g)
+        if np.abs(clamp).max() > 0.0:
+            mu -= np.linalg.solve(Pp, clamp)
         for i in range(n):
-            xs[t, i] = min(max(xs[t, i], lower[i]), upper[i])
-        for i in range(dim):
-            var[t, i] = Ps[i, i]
-    return xs, var
+            lam[i] = mu[i]
+            lam[n + i] = dt * mu[i] + mu[n + i]
+        for i in range(n):
+            if xs[t, i] < lower[i] or xs[t, i] > upper[i]:
+                Pqq = np.ascontiguousarray(Pp[:n, :n])
+                xs[t, :n] = project_to_limits(xs[t, :n], Pqq - Pqq @ gain_C[t] @ Pqq, lower, upper)
+                break
+    return xs
+
+
+@njit(cache=True)
+def project_to_limits(q, S, lower, upper):
+    """The point within the joint limits nearest to ``q`` in the metric S^-1 (S: q's covariance).
+
+    Clamping one angle of a smoothed state would leave the angles correlated with it where they were
+    (on a tip marker, the DIP pushed past its limit had made the PIP compensate); moving them along
+    S's correlations keeps the posture consistent with the markers (estimate projection, the
+    equality-constrained Kalman estimate on the active limits). Active set grown until none is
+    violated; a final clip absorbs round-off.
+    """
+    n = q.shape[0]
+    bound = np.full(n, np.nan)
+    x = q.copy()
+    for _ in range(n):
+        added = False
+        for i in range(n):
+            if np.isnan(bound[i]) and (x[i] < lower[i] - 1e-12 or x[i] > upper[i] + 1e-12):
+                bound[i] = lower[i] if x[i] < lower[i] else upper[i]
+                added = True
+        if not added:
+            break
+        active = np.flatnonzero(~np.isnan(bound))
+        S_aa = np.empty((active.size, active.size))
+        S_xa = np.empty((n, active.size))
+        for a in range(active.size):
+            for b in range(active.size):
+                S_aa[a, b] = S[active[a], active[b]]
+            for i in range(n):
+                S_xa[i, a] = S[i, active[a]]
+        x = q - S_xa @ np.linalg.solve(S_aa, q[active] - bound[active])
+    for i in range(n):
+        x[i] = min(max(x[i], lower[i]), upper[i])
+    return x

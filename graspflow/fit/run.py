@@ -136,6 +136,8 @@ def fit_markers(
             reference=reference,
             subject=str(subject),
             with_sta=config.calibration.soft_tissue,
+            offset_prior_m=tuple(v / 1000.0 for v in config.calibration.offset_prior_mm),
+            length_prior=config.calibration.length_prior,
             max_nfev=config.calibration.max_nfev,
         )
         calibrations[subject] = calibration
@@ -215,7 +217,12 @@ def _tables(layout, keys, fits, calibrations) -> dict[str, Table]:
         calibration_rows.append((subject, "residual_rms", cal.residual_rms_m, "m"))
     calibration = pd.DataFrame(calibration_rows, columns=["subject", "parameter", "value", "unit"])
     angle_columns = {j: Column("rad", "fitted joint angle") for j in GABICCINI26}
-    angle_columns |= {f"{j}_sd": Column("rad", "posterior standard deviation") for j in GABICCINI26}
+    angle_columns |= {
+        f"{j}_sd": Column(
+            "rad", "posterior standard deviation (under the EKF smoother: the forward filter's, an upper bound)"
+        )
+        for j in GABICCINI26
+    }
     angle_columns |= {
         "nis": Column("", "normalised innovation squared per coordinate (about 1 when consistent)"),
         "pose_unobserved": Column("", "too few rigid palm markers: pose from the motion model only"),

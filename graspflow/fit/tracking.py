@@ -18,7 +18,7 @@ class FilterSettings:
     """Noise model of the filter (SI units: metres, radians, seconds)."""
 
     marker_sd_m: float = 0.0015
-    accel_sd_joint: float = 400.0  # rad/s^2, white acceleration of the joint angles
+    accel_sd_joint: float = 100.0  # rad/s^2, white acceleration of the joint angles
     accel_sd_position: float = 10.0  # m/s^2, of the palm position
     accel_sd_orientation: float = 200.0  # rad/s^2, of the palm orientation
     initial_angle_sd: float = 0.05
@@ -70,10 +70,13 @@ def fit_trial(
     rigid = np.array(model.layout.rigid_root)
     store = settings.smoother
     x_filt = np.empty((T, 2 * n))
-    # Without the smoother only the angles' variances are kept (the diagonal of P's angle block).
-    P_filt = np.zeros((T, 2 * n, 2 * n)) if store else np.zeros((T, n, n))
-    x_pred = np.empty((T if store else 1, 2 * n))
-    P_pred = np.empty((T if store else 1, 2 * n, 2 * n))
+    var_filt = np.empty((T, 2 * n))
+    # What the smoother needs of each frame (about 40 kB at n = 32); a 1-frame dummy without it.
+    kept = T if store else 1
+    x_pred = np.empty((kept, 2 * n))
+    P_pred = np.empty((kept, 2 * n, 2 * n))
+    gain_C = np.empty((kept, n, n))
+    gain_g = np.empty((kept, n))
     nis = np.full(T, np.nan)
     n_seen = np.zeros(T, dtype=np.int64)
     flags = np.zeros(T, dtype=np.int64)
@@ -83,6 +86,7 @@ def fit_trial(
     while start < T:
         x, P = _initial_state(model, positions, start, free, q_full, settings)
         sub = slice(start, T)
+        kept_sub = sub if store else slice(0, 1)
         failed = ekf.run_filter(
             Z[sub],
             visible[sub],
@@ -101,9 +105,11 @@ def fit_trial(
             *arrays,
             store,
             x_filt[sub],
-            P_filt[sub],
-            x_pred[sub] if store else x_pred,
-            P_pred[sub] if store else P_pred,
+            var_filt[sub],
+            x_pred[kept_sub],
+            P_pred[kept_sub],
+            gain_C[kept_sub],
+            gain_g[kept_sub],
             nis[sub],
             n_seen[sub],
             flags[sub],
@@ -113,14 +119,15 @@ def fit_trial(
         # Divergence: restart from a static fit a little after the frame where the gate failed.
         start = start + failed + 1
         reinit.append(start)
-    if store and not reinit:
-        xs, var = ekf.rts_smooth(x_filt, P_filt, x_pred, P_pred, dt, lower, upper)
-    else:  # a restarted filter has no continuous prediction chain to smooth over
-        xs, var = x_filt, np.diagonal(P_filt, axis1=1, axis2=2)
+    states = x_filt
+    if store:
+        # Each run of the filter (between restarts) is one unbroken prediction chain: smooth each.
+        for a, b in zip([0, *reinit], [*reinit, T], strict=True):
+            states[a:b] = ekf.smooth(x_filt[a:b], x_pred[a:b], P_pred[a:b], gain_C[a:b], gain_g[a:b], dt, lower, upper)
     q = np.tile(q_full, (T, 1))
-    q[:, free] = xs[:, :n]
+    q[:, free] = states[:, :n]
     q_sd = np.zeros(q.shape, dtype=np.float32)  # uncertainties need no double precision
-    q_sd[:, free] = np.sqrt(np.maximum(var[:, :n], 0.0))
+    q_sd[:, free] = np.sqrt(np.maximum(var_filt[:, :n], 0.0))
     residual = np.linalg.norm(model.points(q) - positions, axis=2).astype(np.float32)
     return TrialFit(q, q_sd, residual, nis.astype(np.float32), flags.astype(bool), reinit)
 

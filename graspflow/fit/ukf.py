@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
+from graspflow.fit.ekf import project_to_limits
 from graspflow.fit.tracking import FilterSettings, TrialFit, _initial_state
 from graspflow.hand import kinematics as kin
 from graspflow.hand.model import HandModel, limits_tree
@@ -48,7 +49,7 @@ def fit_trial_ukf(
     q = np.diag(accel)
     ukf.Q = np.block([[q * dt**4 / 4, q * dt**3 / 2], [q * dt**3 / 2, q * dt**2]])
     states = np.empty((T, 2 * n))
-    variances = np.empty((T, n))
+    covariances = np.empty((T, 2 * n, 2 * n))
     nis = np.full(T, np.nan)
     for t in range(T):
         ukf.predict()
@@ -59,7 +60,13 @@ def fit_trial_ukf(
             nis[t] = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y)) / z.size
         ukf.x[:n] = np.clip(ukf.x[:n], lower, upper)
         states[t] = ukf.x
-        variances[t] = np.diagonal(ukf.P)[:n]
+        covariances[t] = ukf.P
+    if settings.smoother:
+        # filterpy's unscented RTS smoother (the motion model is linear, so it is the textbook one).
+        states, covariances, _ = ukf.rts_smoother(states, covariances)
+        for t in range(T):
+            states[t, :n] = project_to_limits(states[t, :n], covariances[t, :n, :n], lower, upper)
+    variances = np.diagonal(covariances, axis1=1, axis2=2)[:, :n]
     q_all = np.tile(q_full, (T, 1))
     q_all[:, free] = states[:, :n]
     q_sd = np.zeros_like(q_all)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, ClusterMixin, TransformerMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -163,6 +164,44 @@ def errors_to_all(X: np.ndarray, spaces: list[Eigenspace], squared_norms: np.nda
     return out
 
 
+@dataclass(frozen=True)
+class PostureBlocks:
+    """The postures cut into compact blocks by k-d splits: block ``b`` holds the rows
+    ``order[start[b]:start[b + 1]]``, all within ``radii[b]`` of ``centres[b]``."""
+
+    order: np.ndarray
+    start: np.ndarray
+    centres: np.ndarray
+    radii: np.ndarray
+
+    def rows_of(self, blocks: np.ndarray) -> np.ndarray:
+        """The rows of the given blocks, concatenated."""
+        lengths = self.start[blocks + 1] - self.start[blocks]
+        if not len(lengths):
+            return np.empty(0, dtype=np.int64)
+        shift = np.repeat(self.start[blocks] - np.r_[0, np.cumsum(lengths[:-1])], lengths)
+        return self.order[np.arange(lengths.sum()) + shift]
+
+
+def posture_blocks(X: np.ndarray, leaf_size: int = 64) -> PostureBlocks:
+    """Split at the median of the widest coordinate until every block holds at most ``leaf_size`` rows."""
+    pending, done = [np.arange(len(X))], []
+    while pending:
+        rows = pending.pop()
+        if len(rows) <= leaf_size:
+            done.append(rows)
+            continue
+        points = X[rows]
+        axis = int(np.argmax(points.max(axis=0) - points.min(axis=0)))
+        order = np.argsort(points[:, axis], kind="stable")
+        half = len(rows) // 2
+        pending += [rows[order[:half]], rows[order[half:]]]
+    centres = np.stack([X[rows].mean(axis=0) for rows in done])
+    radii = np.array([np.sqrt(((X[rows] - c) ** 2).sum(axis=1).max()) for rows, c in zip(done, centres, strict=True)])
+    start = np.r_[0, np.cumsum([len(rows) for rows in done])]
+    return PostureBlocks(np.concatenate(done), start, centres, radii)
+
+
 def make_seeds(groups: np.ndarray, scope: int) -> list[Eigenspace]:
     """Seeds of dimension 0 from temporally adjacent postures (3.1.1): consecutive runs of ``scope``
     datapoints inside each group (movement), in the order given; a group's remainder joins its last seed."""
@@ -184,15 +223,23 @@ def best_candidates(space: Eigenspace, delta: np.ndarray, limits: Thresholds) ->
     admissible[space.members] = False
     candidates = np.flatnonzero(admissible)
     if len(candidates) > space.size:
-        candidates = candidates[np.argpartition(delta[candidates], space.size - 1)[: space.size]]
+        candidates = np.sort(candidates[np.argpartition(delta[candidates], space.size - 1)[: space.size]])
     return candidates
 
 
 def candidates_for(
-    spaces: list[Eigenspace], X: np.ndarray, norms: np.ndarray, tree: cKDTree, limits: Thresholds
+    spaces: list[Eigenspace],
+    X: np.ndarray,
+    norms: np.ndarray,
+    tree: cKDTree,
+    limits: Thresholds,
+    blocks: PostureBlocks | None = None,
 ) -> list[np.ndarray]:
     """:func:`best_candidates` of every space. For an order-0 space delta is the distance to its mean, so
-    its nearest non-members come from a k-d tree; spaces of order >= 1 scan all postures in matrix products."""
+    its nearest non-members come from a k-d tree. For spaces of order >= 1, delta is 1-Lipschitz in the
+    posture: a block whose centre lies at delta_c from the space holds no posture with delta below
+    delta_c - radius, so only blocks with delta_c - radius < delta_th are scanned (without ``blocks``:
+    all postures, in matrix products). Either way the result is that of the full scan."""
     out: list[np.ndarray | None] = [None] * len(spaces)
     flat = [k for k, s in enumerate(spaces) if s.dimension == 0]
     marks = np.zeros(len(X) + 1, dtype=bool)  # scratch membership mask (index len(X) = "no neighbour")
@@ -215,11 +262,63 @@ def candidates_for(
                 ask = min(len(X), 2 * ask)
                 d_row, i_row = tree.query(space.mean, k=ask, distance_upper_bound=limits.delta)
     tilted = [k for k, s in enumerate(spaces) if s.dimension > 0]
-    if tilted:
+    if tilted and blocks is None:
         delta = errors_to_all(X, [spaces[k] for k in tilted], norms)
         for column, k in enumerate(tilted):
             out[k] = best_candidates(spaces[k], delta[:, column], limits)
+    elif tilted:
+        # A relative margin keeps the bound safe against the round-off of the expanded error formula.
+        bound = errors_to_all(blocks.centres, [spaces[k] for k in tilted]) - blocks.radii[:, None] * (1 + 1e-9)
+        for column, k in enumerate(tilted):
+            out[k] = _nearest_to_space(spaces[k], X, blocks, bound[:, column], limits, marks)
     return out
+
+
+def _nearest_to_space(
+    space: Eigenspace, X: np.ndarray, blocks: PostureBlocks, bound: np.ndarray, limits: Thresholds, marks
+) -> np.ndarray:
+    """The ``size`` non-members of smallest delta < delta_th among the blocks the bound leaves in play."""
+    alive = np.flatnonzero(bound < limits.delta)
+    marks[space.members] = True
+    rows, delta = _errors_in_blocks(X, blocks.order, blocks.start, alive, marks, space.mean, space.basis, limits.delta)
+    marks[space.members] = False
+    if len(rows) > space.size:
+        rows = rows[np.argpartition(delta, space.size - 1)[: space.size]]
+    return np.sort(rows)
+
+
+@njit(cache=True)
+def _errors_in_blocks(X, order, start, alive, skip, mean, basis, threshold):
+    """Rows of the ``alive`` blocks, not marked in ``skip``, with delta (Eq. 1) below ``threshold``, and
+    their delta: one pass over the rows, without gathering them first."""
+    capacity = 0
+    for b in alive:
+        capacity += start[b + 1] - start[b]
+    rows = np.empty(capacity, dtype=np.int64)
+    deltas = np.empty(capacity)
+    n_features, dimension = X.shape[1], basis.shape[0]
+    centred = np.empty(n_features)
+    found = 0
+    for b in alive:
+        for position in range(start[b], start[b + 1]):
+            row = order[position]
+            if skip[row]:
+                continue
+            squared = 0.0
+            for f in range(n_features):
+                centred[f] = X[row, f] - mean[f]
+                squared += centred[f] * centred[f]
+            for k in range(dimension):
+                coefficient = 0.0
+                for f in range(n_features):
+                    coefficient += basis[k, f] * centred[f]
+                squared -= coefficient * coefficient
+            delta = np.sqrt(max(squared, 0.0))
+            if delta < threshold:
+                rows[found] = row
+                deltas[found] = delta
+                found += 1
+    return rows[:found], deltas[:found]
 
 
 def _sorted_contains(sorted_values: np.ndarray, queries: np.ndarray) -> np.ndarray:
@@ -477,6 +576,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         limits = self.thresholds(X)
         norms = np.einsum("ij,ij->i", X, X)
         tree = cKDTree(X)
+        blocks = posture_blocks(X)
         spaces = [refit(s, X) for s in make_seeds(groups, self.seed_scope)]
         history = []
         for _cycle in range(self.max_cycles):
@@ -486,7 +586,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
                 growing = [s for s in spaces if s.growing]
                 if not growing:
                     break
-                chosen = candidates_for(growing, X, norms, tree, limits)
+                chosen = candidates_for(growing, X, norms, tree, limits, blocks)
                 outcomes = [grow_once(s, X, c, limits) for s, c in zip(growing, chosen, strict=True)]
                 for o in outcomes:
                     counts[o] = counts.get(o, 0) + 1
