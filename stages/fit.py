@@ -53,7 +53,7 @@ def run(ctx: StageContext) -> StageOutput:
     return StageOutput(tables, summary, figures, files)
 
 
-STAGE = StageSpec(name="fit", code_version="8", input_files=_inputs, run=run)
+STAGE = StageSpec(name="fit", code_version="9", input_files=_inputs, run=run)
 
 HELP = (
     "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "
