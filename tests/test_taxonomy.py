@@ -148,9 +148,9 @@ def test_growing_is_exhausted_when_no_datapoint_is_under_delta_th():
 
 
 # --- datapoint reduction (3.3.1) --------------------------------------------------------------------
-def test_block_bounds_give_the_candidates_of_the_full_scan():
+def test_block_bounds_give_the_candidates_of_the_full_scan(monkeypatch):
     """Candidates of every eigenspace after one cycle on lab postures: the block-pruned search (delta is
-    1-Lipschitz, so a far block holds no candidate) returns exactly the full scan's."""
+    1-Lipschitz, so a far block holds no candidate) returns exactly the full scan's and the k-d tree's."""
     from scipy.spatial import cKDTree
 
     from graspflow.lab.postures import closing_postures
@@ -163,6 +163,12 @@ def test_block_bounds_give_the_candidates_of_the_full_scan():
         for m, d in zip(model.members_, model.dimensions_, strict=True)
     ]
     assert sum(s.dimension > 0 for s in spaces) >= 20
+    # Their order-0 versions too: large ones search by blocks instead of the k-d tree (from 64 here).
+    import graspflow.taxonomy.eigenspaces as eigenspaces
+
+    monkeypatch.setattr(eigenspaces, "_TREE_MAX_SIZE", 64)
+    spaces += [refit(Eigenspace(members=m, dimension=0), X) for m in model.members_]
+    assert sum(s.size >= 64 for s in spaces if s.dimension == 0) >= 4
     norms, tree = np.einsum("ij,ij->i", X, X), cKDTree(X)
     full = candidates_for(spaces, X, norms, tree, model.thresholds_)
     blocks = posture_blocks(X, leaf_size=32)

@@ -31,6 +31,8 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 # Eigenspaces whose candidates are searched together in one matrix product (bounds the memory used).
 _SCAN_CHUNK_COLUMNS = 256
+# Order-0 eigenspaces at least this large search their candidates by blocks instead of the k-d tree.
+_TREE_MAX_SIZE = 256
 
 
 @dataclass
@@ -241,7 +243,11 @@ def candidates_for(
     delta_c - radius, so only blocks with delta_c - radius < delta_th are scanned (without ``blocks``:
     all postures, in matrix products). Either way the result is that of the full scan."""
     out: list[np.ndarray | None] = [None] * len(spaces)
-    flat = [k for k, s in enumerate(spaces) if s.dimension == 0]
+    # Large order-0 spaces ask the k-d tree for thousands of neighbours; the blocked scan is cheaper there.
+    scanned = [k for k, s in enumerate(spaces) if s.dimension > 0 or (blocks is not None and s.size >= _TREE_MAX_SIZE)]
+    flat = [
+        k for k, s in enumerate(spaces) if s.dimension == 0 and not (blocks is not None and s.size >= _TREE_MAX_SIZE)
+    ]
     marks = np.zeros(len(X) + 1, dtype=bool)  # scratch membership mask (index len(X) = "no neighbour")
     batches: dict[int, list[int]] = {}
     for k in flat:
@@ -257,11 +263,11 @@ def candidates_for(
                 fresh = np.isfinite(d_row) & ~marks[i_row]
                 marks[space.members] = False
                 if fresh.sum() >= space.size or not np.isfinite(d_row[-1]) or ask == len(X):
-                    out[k] = i_row[fresh][: space.size]
+                    out[k] = np.sort(i_row[fresh][: space.size])
                     break
                 ask = min(len(X), 2 * ask)
                 d_row, i_row = tree.query(space.mean, k=ask, distance_upper_bound=limits.delta)
-    tilted = [k for k, s in enumerate(spaces) if s.dimension > 0]
+    tilted = scanned
     if tilted and blocks is None:
         delta = errors_to_all(X, [spaces[k] for k in tilted], norms)
         for column, k in enumerate(tilted):
