@@ -149,10 +149,12 @@ def test_growing_is_exhausted_when_no_datapoint_is_under_delta_th():
 
 # --- datapoint reduction (3.3.1) --------------------------------------------------------------------
 def test_block_bounds_give_the_candidates_of_the_full_scan(monkeypatch):
-    """Candidates of every eigenspace after one cycle on lab postures: the block-pruned search (delta is
-    1-Lipschitz, so a far block holds no candidate) returns exactly the full scan's and the k-d tree's."""
+    """Candidates of every eigenspace after one cycle on lab postures: the k-d tree and the block-pruned
+    search (delta is 1-Lipschitz, so a far block holds no candidate) return exactly what
+    :func:`best_candidates` picks from the errors of all postures."""
     from scipy.spatial import cKDTree
 
+    import graspflow.taxonomy.eigenspaces as eigenspaces
     from graspflow.lab.postures import closing_postures
 
     frame = closing_postures(150, np.random.default_rng(3))
@@ -163,22 +165,18 @@ def test_block_bounds_give_the_candidates_of_the_full_scan(monkeypatch):
         for m, d in zip(model.members_, model.dimensions_, strict=True)
     ]
     assert sum(s.dimension > 0 for s in spaces) >= 20
-    # Their order-0 versions too: large ones search by blocks instead of the k-d tree (from 64 here).
-    import graspflow.taxonomy.eigenspaces as eigenspaces
-
+    # Their order-0 versions too: small ones ask the k-d tree, large ones (from 64 here) the blocks.
     monkeypatch.setattr(eigenspaces, "_TREE_MAX_SIZE", 64)
     spaces += [refit(Eigenspace(members=m, dimension=0), X) for m in model.members_]
     assert sum(s.size >= 64 for s in spaces if s.dimension == 0) >= 4
-    norms, tree = np.einsum("ij,ij->i", X, X), cKDTree(X)
-    full = candidates_for(spaces, X, norms, tree, model.thresholds_)
+    assert sum(s.size < 64 for s in spaces if s.dimension == 0) >= 4
     blocks = posture_blocks(X, leaf_size=32)
-    assert sorted(np.concatenate([blocks.rows_of(np.array([b])) for b in range(len(blocks.radii))])) == list(
-        range(len(X))
-    )
-    pruned = candidates_for(spaces, X, norms, tree, model.thresholds_, blocks)
+    assert sorted(blocks.rows_of(np.arange(len(blocks.radii)))) == list(range(len(X)))
+    found = candidates_for(spaces, X, cKDTree(X), blocks, model.thresholds_)
+    full = [best_candidates(s, errors_to_all(X, [s])[:, 0], model.thresholds_) for s in spaces]
     assert sum(len(c) for c in full) > 1000
-    for a, b in zip(full, pruned, strict=True):
-        np.testing.assert_array_equal(np.sort(a), np.sort(b))
+    for a, b in zip(full, found, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_reduction_keeps_each_posture_in_its_two_best_eigenspaces_and_lowers_dimensions():

@@ -122,8 +122,8 @@ def run_filter(
     Z (T, p, 3) marker positions; visible (T, p) bool; q_full (n_joints,) values of locked joints;
     free (n,) tree indices of the free joints; flags[t] = 1 when fewer than ``min_root`` markers
     fix the palm pose in frame t (the pose then follows the motion model only). ``var_filt`` gets
-    the diagonal of P; with ``store_for_smoother`` the predictions and each update's (C, g) are kept
-    for :func:`smooth`.
+    the angles' variances (the diagonal of P's angle block); with ``store_for_smoother`` the
+    predictions and each update's (C, g) are kept for :func:`smooth`.
     """
     T = Z.shape[0]
     n = free.shape[0]
@@ -183,7 +183,7 @@ def run_filter(
                 if x[n + i] > 0:
                     x[n + i] = 0.0
         x_filt[t] = x
-        for i in range(2 * n):
+        for i in range(n):
             var_filt[t, i] = P[i, i]
         if bad_run >= 10:
             return t

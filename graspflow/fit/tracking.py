@@ -70,7 +70,7 @@ def fit_trial(
     rigid = np.array(model.layout.rigid_root)
     store = settings.smoother
     x_filt = np.empty((T, 2 * n))
-    var_filt = np.empty((T, 2 * n))
+    var_filt = np.empty((T, n))
     # What the smoother needs of each frame (about 40 kB at n = 32); a 1-frame dummy without it.
     kept = T if store else 1
     x_pred = np.empty((kept, 2 * n))
@@ -119,7 +119,7 @@ def fit_trial(
         # Divergence: restart from a static fit a little after the frame where the gate failed.
         start = start + failed + 1
         reinit.append(start)
-    states = x_filt
+    states = x_filt  # smoothed in place, one filter run at a time, when the smoother is on
     if store:
         # Each run of the filter (between restarts) is one unbroken prediction chain: smooth each.
         for a, b in zip([0, *reinit], [*reinit, T], strict=True):
@@ -127,7 +127,7 @@ def fit_trial(
     q = np.tile(q_full, (T, 1))
     q[:, free] = states[:, :n]
     q_sd = np.zeros(q.shape, dtype=np.float32)  # uncertainties need no double precision
-    q_sd[:, free] = np.sqrt(np.maximum(var_filt[:, :n], 0.0))
+    q_sd[:, free] = np.sqrt(np.maximum(var_filt, 0.0))
     residual = np.linalg.norm(model.points(q) - positions, axis=2).astype(np.float32)
     return TrialFit(q, q_sd, residual, nis.astype(np.float32), flags.astype(bool), reinit)
 

@@ -141,14 +141,14 @@ def reconstruction_errors(X: np.ndarray, space: Eigenspace, rows: np.ndarray | N
     return np.sqrt(np.maximum(squared, 0.0))
 
 
-def errors_to_all(X: np.ndarray, spaces: list[Eigenspace], squared_norms: np.ndarray | None = None) -> np.ndarray:
+def errors_to_all(X: np.ndarray, spaces: list[Eigenspace]) -> np.ndarray:
     """delta of every posture to every eigenspace, (n_samples, n_spaces), in blocks of matrix products.
 
     ||x - m||^2 - ||B (x - m)||^2 = ||x||^2 - 2 x.m + ||m||^2 - sum_k (x.b_k - m.b_k)^2, for all the
     eigenspaces of one dimension at once.
     """
     out = np.empty((X.shape[0], len(spaces)))
-    norms = np.einsum("ij,ij->i", X, X) if squared_norms is None else squared_norms
+    norms = np.einsum("ij,ij->i", X, X)
     dims = np.array([s.dimension for s in spaces], dtype=np.int64)
     for d in np.unique(dims):
         columns = np.flatnonzero(dims == d)
@@ -224,33 +224,30 @@ def best_candidates(space: Eigenspace, delta: np.ndarray, limits: Thresholds) ->
     admissible = delta < limits.delta
     admissible[space.members] = False
     candidates = np.flatnonzero(admissible)
-    if len(candidates) > space.size:
-        candidates = np.sort(candidates[np.argpartition(delta[candidates], space.size - 1)[: space.size]])
-    return candidates
+    return _smallest(candidates, delta[candidates], space.size)
+
+
+def _smallest(rows: np.ndarray, delta: np.ndarray, count: int) -> np.ndarray:
+    """The ``count`` rows of smallest ``delta``, in index order (so that growing sums them in one order
+    whichever search found them)."""
+    if len(rows) > count:
+        rows = rows[np.argpartition(delta, count - 1)[:count]]
+    return np.sort(rows)
 
 
 def candidates_for(
-    spaces: list[Eigenspace],
-    X: np.ndarray,
-    norms: np.ndarray,
-    tree: cKDTree,
-    limits: Thresholds,
-    blocks: PostureBlocks | None = None,
+    spaces: list[Eigenspace], X: np.ndarray, tree: cKDTree, blocks: PostureBlocks, limits: Thresholds
 ) -> list[np.ndarray]:
-    """:func:`best_candidates` of every space. For an order-0 space delta is the distance to its mean, so
-    its nearest non-members come from a k-d tree. For spaces of order >= 1, delta is 1-Lipschitz in the
-    posture: a block whose centre lies at delta_c from the space holds no posture with delta below
-    delta_c - radius, so only blocks with delta_c - radius < delta_th are scanned (without ``blocks``:
-    all postures, in matrix products). Either way the result is that of the full scan."""
+    """:func:`best_candidates` of every space, without scanning every posture. For a small order-0 space
+    delta is the distance to its mean, so its nearest non-members come from a k-d tree. Otherwise delta
+    is 1-Lipschitz in the posture: a block whose centre lies at delta_c from the space holds no posture
+    with delta below delta_c - radius, so only blocks with delta_c - radius < delta_th are scanned
+    (large order-0 spaces too: the k-d tree would be asked for thousands of neighbours)."""
     out: list[np.ndarray | None] = [None] * len(spaces)
-    # Large order-0 spaces ask the k-d tree for thousands of neighbours; the blocked scan is cheaper there.
-    scanned = [k for k, s in enumerate(spaces) if s.dimension > 0 or (blocks is not None and s.size >= _TREE_MAX_SIZE)]
-    flat = [
-        k for k, s in enumerate(spaces) if s.dimension == 0 and not (blocks is not None and s.size >= _TREE_MAX_SIZE)
-    ]
+    by_tree = [s.dimension == 0 and s.size < _TREE_MAX_SIZE for s in spaces]
     marks = np.zeros(len(X) + 1, dtype=bool)  # scratch membership mask (index len(X) = "no neighbour")
     batches: dict[int, list[int]] = {}
-    for k in flat:
+    for k in np.flatnonzero(by_tree):
         asked = min(len(X), 1 << int(np.ceil(np.log2(3 * spaces[k].size))))
         batches.setdefault(asked, []).append(k)
     for asked, ks in batches.items():
@@ -267,15 +264,11 @@ def candidates_for(
                     break
                 ask = min(len(X), 2 * ask)
                 d_row, i_row = tree.query(space.mean, k=ask, distance_upper_bound=limits.delta)
-    tilted = scanned
-    if tilted and blocks is None:
-        delta = errors_to_all(X, [spaces[k] for k in tilted], norms)
-        for column, k in enumerate(tilted):
-            out[k] = best_candidates(spaces[k], delta[:, column], limits)
-    elif tilted:
+    scanned = np.flatnonzero(~np.array(by_tree, dtype=bool))
+    if len(scanned):
         # A relative margin keeps the bound safe against the round-off of the expanded error formula.
-        bound = errors_to_all(blocks.centres, [spaces[k] for k in tilted]) - blocks.radii[:, None] * (1 + 1e-9)
-        for column, k in enumerate(tilted):
+        bound = errors_to_all(blocks.centres, [spaces[k] for k in scanned]) - blocks.radii[:, None] * (1 + 1e-9)
+        for column, k in enumerate(scanned):
             out[k] = _nearest_to_space(spaces[k], X, blocks, bound[:, column], limits, marks)
     return out
 
@@ -288,9 +281,7 @@ def _nearest_to_space(
     marks[space.members] = True
     rows, delta = _errors_in_blocks(X, blocks.order, blocks.start, alive, marks, space.mean, space.basis, limits.delta)
     marks[space.members] = False
-    if len(rows) > space.size:
-        rows = rows[np.argpartition(delta, space.size - 1)[: space.size]]
-    return np.sort(rows)
+    return _smallest(rows, delta, space.size)
 
 
 @njit(cache=True)
@@ -580,9 +571,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         if len(groups) != len(X):
             raise ValueError(f"groups has {len(groups)} entries for {len(X)} postures")
         limits = self.thresholds(X)
-        norms = np.einsum("ij,ij->i", X, X)
-        tree = cKDTree(X)
-        blocks = posture_blocks(X)
+        tree, blocks = cKDTree(X), posture_blocks(X)
         spaces = [refit(s, X) for s in make_seeds(groups, self.seed_scope)]
         history = []
         for _cycle in range(self.max_cycles):
@@ -592,7 +581,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
                 growing = [s for s in spaces if s.growing]
                 if not growing:
                     break
-                chosen = candidates_for(growing, X, norms, tree, limits, blocks)
+                chosen = candidates_for(growing, X, tree, blocks, limits)
                 outcomes = [grow_once(s, X, c, limits) for s, c in zip(growing, chosen, strict=True)]
                 for o in outcomes:
                     counts[o] = counts.get(o, 0) + 1
