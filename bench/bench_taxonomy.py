@@ -1,4 +1,5 @@
-"""Taxonomy figures: Multiple Eigenspaces on one subject's 2280 postures, and its scaling to 100k postures."""
+"""Taxonomy figures: Multiple Eigenspaces on one subject's 2280 postures, and its scaling to 100k postures
+(growing on all cores, as the stage does; the result does not depend on the thread count)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ def _postures(n: int, seed: int = 0):
 def _timed_fit(n: int) -> tuple[float, MultipleEigenspaces, np.ndarray]:
     X, movements = _postures(n)
     start = time.perf_counter()
-    model = MultipleEigenspaces().fit(X, groups=movements)
+    model = MultipleEigenspaces(n_jobs=-1).fit(X, groups=movements)
     return time.perf_counter() - start, model, X
 
 

@@ -17,7 +17,9 @@ from graspflow.taxonomy.eigenspaces import (
     candidates_for,
     covariance_sigma,
     errors_to_all,
+    grow,
     grow_once,
+    lower_dimension,
     make_seeds,
     posture_blocks,
     reconstruction_errors,
@@ -148,13 +150,7 @@ def test_growing_is_exhausted_when_no_datapoint_is_under_delta_th():
 
 
 # --- datapoint reduction (3.3.1) --------------------------------------------------------------------
-def test_block_bounds_give_the_candidates_of_the_full_scan(monkeypatch):
-    """Candidates of every eigenspace after one cycle on lab postures: the k-d tree and the block-pruned
-    search (delta is 1-Lipschitz, so a far block holds no candidate) return exactly what
-    :func:`best_candidates` picks from the errors of all postures."""
-    from scipy.spatial import cKDTree
-
-    import graspflow.taxonomy.eigenspaces as eigenspaces
+def _lab_spaces_after_one_cycle():
     from graspflow.lab.postures import closing_postures
 
     frame = closing_postures(150, np.random.default_rng(3))
@@ -164,19 +160,69 @@ def test_block_bounds_give_the_candidates_of_the_full_scan(monkeypatch):
         refit(Eigenspace(members=m, dimension=int(d)), X)
         for m, d in zip(model.members_, model.dimensions_, strict=True)
     ]
-    assert sum(s.dimension > 0 for s in spaces) >= 20
-    # Their order-0 versions too: small ones ask the k-d tree, large ones (from 64 here) the blocks.
-    monkeypatch.setattr(eigenspaces, "_TREE_MAX_SIZE", 64)
+    # and their order-0 versions, of every size
     spaces += [refit(Eigenspace(members=m, dimension=0), X) for m in model.members_]
-    assert sum(s.size >= 64 for s in spaces if s.dimension == 0) >= 4
+    return X, frame["movement"].to_numpy(), spaces, model.thresholds_
+
+
+def test_block_search_gives_the_candidates_of_the_full_scan():
+    """The best-first block search (delta is 1-Lipschitz, so a far block holds no candidate) returns for
+    every eigenspace exactly what :func:`best_candidates` picks from the errors of all postures."""
+    X, _, spaces, limits = _lab_spaces_after_one_cycle()
+    assert sum(s.dimension > 0 for s in spaces) >= 20
+    assert sum(s.size >= 64 for s in spaces if s.dimension == 0) >= 3
     assert sum(s.size < 64 for s in spaces if s.dimension == 0) >= 4
     blocks = posture_blocks(X, leaf_size=32)
-    assert sorted(blocks.rows_of(np.arange(len(blocks.radii)))) == list(range(len(X)))
-    found = candidates_for(spaces, X, cKDTree(X), blocks, model.thresholds_)
-    full = [best_candidates(s, errors_to_all(X, [s])[:, 0], model.thresholds_) for s in spaces]
+    assert sorted(blocks.order) == list(range(len(X)))
+    np.testing.assert_array_equal(blocks.points, X[blocks.order])
+    found = [candidates_for(s, X, blocks, limits) for s in spaces]
+    full = [best_candidates(s, errors_to_all(X, [s])[:, 0], limits) for s in spaces]
     assert sum(len(c) for c in full) > 1000
     for a, b in zip(full, found, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_compiled_growing_follows_the_step_by_step_reference():
+    """:func:`grow` (search and test in compiled code) ends where :func:`best_candidates` over all postures
+    followed by :func:`grow_once`, step by step, ends: same members, dimension and outcomes, for seeds, for
+    the eigenspaces of a first cycle, and again after a reduction took some of their postures (which the
+    compiled search tries first)."""
+    X, movements, spaces, limits = _lab_spaces_after_one_cycle()
+    seeds = [refit(s, X) for s in make_seeds(movements, 4)][::25]
+    blocks = posture_blocks(X)
+    outcomes = {}
+
+    def compare(space):
+        reference = refit(Eigenspace(members=space.members.copy(), dimension=space.dimension), X)
+        reference.held = None if space.held is None else space.held.copy()
+        steps = {}
+        while reference.growing:
+            chosen = best_candidates(reference, errors_to_all(X, [reference])[:, 0], limits)
+            outcome = grow_once(reference, X, chosen, limits)
+            steps[outcome] = steps.get(outcome, 0) + 1
+        counts = {o: c for o, c in grow(space, X, blocks, limits).items() if c}
+        assert counts == steps
+        np.testing.assert_array_equal(space.members, reference.members)
+        np.testing.assert_array_equal(space.held, reference.members if reference.held is None else reference.held)
+        assert space.dimension == reference.dimension and not space.growing
+        assert space.rho == pytest.approx(reference.rho, rel=1e-9)
+        for o, c in counts.items():
+            outcomes[o] = outcomes.get(o, 0) + c
+
+    for space in seeds + spaces[::3]:
+        compare(space)
+        space.members = space.members[np.arange(space.size) % 3 != 0]  # as if a reduction took a third
+        compare(lower_dimension(space, X, limits))
+    assert {"accepted", "upgraded", "reverted", "accepted again"} <= set(outcomes)  # the cases pinned
+
+
+def test_threads_do_not_change_the_result():
+    X, movements, _, _ = _lab_spaces_after_one_cycle()
+    one = MultipleEigenspaces().fit(X, groups=movements)
+    two = MultipleEigenspaces(n_jobs=2).fit(X, groups=movements)
+    np.testing.assert_array_equal(one.labels_, two.labels_)
+    np.testing.assert_array_equal(one.dimensions_, two.dimensions_)
+    assert one.history_ == two.history_
 
 
 def test_reduction_keeps_each_posture_in_its_two_best_eigenspaces_and_lowers_dimensions():

@@ -25,6 +25,7 @@ class EigenspaceSettings(StrictModel):
     k2: PositiveFloat | None = Field(None, description="K2/K0; default 1 / joints per posture (1/24, Table 3)")
     tol: float = Field(1e-3, ge=0.0, description="stop when at most tol * postures eigenspaces took a new posture")
     max_cycles: PositiveInt = 200
+    n_jobs: int = Field(-1, description="threads that grow eigenspaces in parallel (-1: all cores); same result")
 
 
 class TaxonomyConfig(StrictModel):

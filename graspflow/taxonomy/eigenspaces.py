@@ -20,19 +20,20 @@ strings them together behind scikit-learn's estimator contract.
 from __future__ import annotations
 
 import itertools
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from joblib import effective_n_jobs
 from numba import njit
-from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, ClusterMixin, TransformerMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-# Eigenspaces whose candidates are searched together in one matrix product (bounds the memory used).
+# Eigenspaces whose errors are computed together in one matrix product (bounds the memory used).
 _SCAN_CHUNK_COLUMNS = 256
-# Order-0 eigenspaces at least this large search their candidates by blocks instead of the k-d tree.
-_TREE_MAX_SIZE = 256
 
 
 @dataclass
@@ -98,35 +99,22 @@ def _covariance(count: int, total: np.ndarray, scatter: np.ndarray) -> tuple[np.
     return mean, scatter / count - np.outer(mean, mean)
 
 
-def subspace_from_moments(
-    count: int, total: np.ndarray, scatter: np.ndarray, dimension: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and top-``dimension`` orthonormal basis (rows) of a set, from its sums."""
-    mean, cov = _covariance(count, total, scatter)
-    if dimension == 0:  # an order-0 space is its mean
-        return mean, np.empty((0, len(mean)))
-    vectors = np.linalg.eigh(cov)[1][:, ::-1]
-    return mean, vectors[:, :dimension].T.copy()
-
-
-def _rms_errors(count: int, total: np.ndarray, scatter: np.ndarray, upto: int) -> np.ndarray:
-    """rho(0..upto) (Eq. 2): rho(d)^2 is the variance left after the first d directions, d <= min(count-1, D).
-    rho(0) needs only the trace (most steps are of order-0 seeds)."""
-    mean, cov = _covariance(count, total, scatter)
-    if upto == 0:
-        return np.array([np.sqrt(max(np.trace(cov), 0.0))])
-    values = np.maximum(np.linalg.eigvalsh(cov)[::-1], 0.0)
-    tail = np.r_[np.cumsum(values[::-1])[::-1], 0.0][: min(count - 1, len(mean)) + 1]
-    return np.sqrt(tail[: upto + 1])
-
-
-def refit(space: Eigenspace, X: np.ndarray) -> Eigenspace:
-    """Recompute sums, mean, basis and rho from the members at the space's dimension."""
+def refit(space: Eigenspace, X: np.ndarray, limits: Thresholds | None = None) -> Eigenspace:
+    """Recompute sums, mean, basis and rho from the members at the space's dimension, or with ``limits`` at
+    the lowest dimension up to it whose error is still under rho_th2 (3.3.1); one eigendecomposition."""
     points = X[space.members]
     space.total, space.scatter = points.sum(axis=0), points.T @ points
-    space.dimension = min(space.dimension, max(space.size - 1, 0), X.shape[1])
-    space.mean, space.basis = subspace_from_moments(space.size, space.total, space.scatter, space.dimension)
-    space.rho = float(_rms_errors(space.size, space.total, space.scatter, space.dimension)[space.dimension])
+    d = min(space.dimension, max(space.size - 1, 0), X.shape[1])
+    space.mean, cov = _covariance(space.size, space.total, space.scatter)
+    if d:
+        values, vectors = np.linalg.eigh(cov)
+        rho = np.sqrt(np.r_[np.cumsum(np.maximum(values, 0.0))[::-1], 0.0])  # rho[k]: after the k largest
+        while limits is not None and d > 0 and rho[d - 1] < limits.rho_upgrade:
+            d -= 1
+        space.basis, space.rho = vectors[:, ::-1][:, :d].T.copy(), float(rho[d])
+    if d == 0:  # an order-0 space is its mean; rho(0) needs only the trace
+        space.basis, space.rho = np.empty((0, X.shape[1])), float(np.sqrt(max(np.trace(cov), 0.0)))
+    space.dimension = d
     return space
 
 
@@ -169,20 +157,15 @@ def errors_to_all(X: np.ndarray, spaces: list[Eigenspace]) -> np.ndarray:
 @dataclass(frozen=True)
 class PostureBlocks:
     """The postures cut into compact blocks by k-d splits: block ``b`` holds the rows
-    ``order[start[b]:start[b + 1]]``, all within ``radii[b]`` of ``centres[b]``."""
+    ``order[start[b]:start[b + 1]]``, all within ``radii[b]`` of ``centres[b]``; ``points`` are the postures
+    in that order, so that a block's postures are read from contiguous memory."""
 
     order: np.ndarray
     start: np.ndarray
     centres: np.ndarray
     radii: np.ndarray
-
-    def rows_of(self, blocks: np.ndarray) -> np.ndarray:
-        """The rows of the given blocks, concatenated."""
-        lengths = self.start[blocks + 1] - self.start[blocks]
-        if not len(lengths):
-            return np.empty(0, dtype=np.int64)
-        shift = np.repeat(self.start[blocks] - np.r_[0, np.cumsum(lengths[:-1])], lengths)
-        return self.order[np.arange(lengths.sum()) + shift]
+    points: np.ndarray
+    position: np.ndarray  # where each row sits in ``order``
 
 
 def posture_blocks(X: np.ndarray, leaf_size: int = 64) -> PostureBlocks:
@@ -201,7 +184,10 @@ def posture_blocks(X: np.ndarray, leaf_size: int = 64) -> PostureBlocks:
     centres = np.stack([X[rows].mean(axis=0) for rows in done])
     radii = np.array([np.sqrt(((X[rows] - c) ** 2).sum(axis=1).max()) for rows, c in zip(done, centres, strict=True)])
     start = np.r_[0, np.cumsum([len(rows) for rows in done])]
-    return PostureBlocks(np.concatenate(done), start, centres, radii)
+    order = np.concatenate(done)
+    position = np.empty_like(order)
+    position[order] = np.arange(len(order))
+    return PostureBlocks(order, start, centres, radii, np.ascontiguousarray(X[order]), position)
 
 
 def make_seeds(groups: np.ndarray, scope: int) -> list[Eigenspace]:
@@ -224,98 +210,88 @@ def best_candidates(space: Eigenspace, delta: np.ndarray, limits: Thresholds) ->
     admissible = delta < limits.delta
     admissible[space.members] = False
     candidates = np.flatnonzero(admissible)
-    return _smallest(candidates, delta[candidates], space.size)
+    if len(candidates) > space.size:
+        candidates = candidates[np.argpartition(delta[candidates], space.size - 1)[: space.size]]
+    return np.sort(candidates)
 
 
-def _smallest(rows: np.ndarray, delta: np.ndarray, count: int) -> np.ndarray:
-    """The ``count`` rows of smallest ``delta``, in index order (so that growing sums them in one order
-    whichever search found them)."""
-    if len(rows) > count:
-        rows = rows[np.argpartition(delta, count - 1)[:count]]
-    return np.sort(rows)
+def candidates_for(space: Eigenspace, X: np.ndarray, blocks: PostureBlocks, limits: Thresholds) -> np.ndarray:
+    """:func:`best_candidates` of one space without scanning every posture (the compiled search that
+    :func:`grow` uses)."""
+    members = np.zeros(len(X), dtype=bool)
+    members[blocks.position[space.members]] = True
+    return _block_candidates(
+        blocks.points, blocks.order, blocks.start, blocks.centres, blocks.radii, members, space.mean, space.basis,
+        limits.delta, space.size,
+    )  # fmt: skip
 
 
-def candidates_for(
-    spaces: list[Eigenspace], X: np.ndarray, tree: cKDTree, blocks: PostureBlocks, limits: Thresholds
-) -> list[np.ndarray]:
-    """:func:`best_candidates` of every space, without scanning every posture. For a small order-0 space
-    delta is the distance to its mean, so its nearest non-members come from a k-d tree. Otherwise delta
-    is 1-Lipschitz in the posture: a block whose centre lies at delta_c from the space holds no posture
-    with delta below delta_c - radius, so only blocks with delta_c - radius < delta_th are scanned
-    (large order-0 spaces too: the k-d tree would be asked for thousands of neighbours)."""
-    out: list[np.ndarray | None] = [None] * len(spaces)
-    by_tree = [s.dimension == 0 and s.size < _TREE_MAX_SIZE for s in spaces]
-    marks = np.zeros(len(X) + 1, dtype=bool)  # scratch membership mask (index len(X) = "no neighbour")
-    batches: dict[int, list[int]] = {}
-    for k in np.flatnonzero(by_tree):
-        asked = min(len(X), 1 << int(np.ceil(np.log2(3 * spaces[k].size))))
-        batches.setdefault(asked, []).append(k)
-    for asked, ks in batches.items():
-        distance, index = tree.query(np.stack([spaces[k].mean for k in ks]), k=asked, distance_upper_bound=limits.delta)
-        distance, index = distance.reshape(len(ks), -1), index.reshape(len(ks), -1)
-        for row, k in enumerate(ks):
-            space, d_row, i_row, ask = spaces[k], distance[row], index[row], asked
-            while True:  # widen the query until `size` non-members are found or the ball of delta_th is used up
-                marks[space.members] = True
-                fresh = np.isfinite(d_row) & ~marks[i_row]
-                marks[space.members] = False
-                if fresh.sum() >= space.size or not np.isfinite(d_row[-1]) or ask == len(X):
-                    out[k] = np.sort(i_row[fresh][: space.size])
-                    break
-                ask = min(len(X), 2 * ask)
-                d_row, i_row = tree.query(space.mean, k=ask, distance_upper_bound=limits.delta)
-    scanned = np.flatnonzero(~np.array(by_tree, dtype=bool))
-    if len(scanned):
-        # A relative margin keeps the bound safe against the round-off of the expanded error formula.
-        bound = errors_to_all(blocks.centres, [spaces[k] for k in scanned]) - blocks.radii[:, None] * (1 + 1e-9)
-        for column, k in enumerate(scanned):
-            out[k] = _nearest_to_space(spaces[k], X, blocks, bound[:, column], limits, marks)
-    return out
+@njit(cache=True, nogil=True, fastmath=True)
+def _squared_delta(point, mean, basis, centred):
+    """delta^2 (Eq. 1) of one posture; ``centred`` is scratch space."""
+    squared = 0.0
+    for f in range(len(point)):
+        centred[f] = point[f] - mean[f]
+        squared += centred[f] * centred[f]
+    for k in range(basis.shape[0]):
+        coefficient = 0.0
+        for f in range(len(point)):
+            coefficient += basis[k, f] * centred[f]
+        squared -= coefficient * coefficient
+    return max(squared, 0.0)
 
 
-def _nearest_to_space(
-    space: Eigenspace, X: np.ndarray, blocks: PostureBlocks, bound: np.ndarray, limits: Thresholds, marks
-) -> np.ndarray:
-    """The ``size`` non-members of smallest delta < delta_th among the blocks the bound leaves in play."""
-    alive = np.flatnonzero(bound < limits.delta)
-    marks[space.members] = True
-    rows, delta = _errors_in_blocks(X, blocks.order, blocks.start, alive, marks, space.mean, space.basis, limits.delta)
-    marks[space.members] = False
-    return _smallest(rows, delta, space.size)
-
-
-@njit(cache=True)
-def _errors_in_blocks(X, order, start, alive, skip, mean, basis, threshold):
-    """Rows of the ``alive`` blocks, not marked in ``skip``, with delta (Eq. 1) below ``threshold``, and
-    their delta: one pass over the rows, without gathering them first."""
-    capacity = 0
-    for b in alive:
-        capacity += start[b + 1] - start[b]
-    rows = np.empty(capacity, dtype=np.int64)
-    deltas = np.empty(capacity)
-    n_features, dimension = X.shape[1], basis.shape[0]
-    centred = np.empty(n_features)
-    found = 0
-    for b in alive:
+@njit(cache=True, nogil=True)
+def _block_candidates(points, order, start, centres, radii, skip, mean, basis, threshold, count):
+    """The ``count`` rows with the smallest delta below ``threshold``, in index order, among the postures
+    not marked in ``skip``, by a best-first search over the blocks. delta is 1-Lipschitz in the posture,
+    so no posture of a block whose centre lies at delta_c from the space is closer than delta_c - radius:
+    blocks are read in the order of that bound, until it reaches the threshold or the count-th smallest
+    delta found. ``points`` are the postures in block order (``points[i]`` is row ``order[i]``), and
+    ``skip`` is indexed the same way, so that a block is read from contiguous memory."""
+    centred = np.empty(points.shape[1])
+    bounds = np.empty(len(radii))
+    for b in range(len(radii)):
+        bounds[b] = np.sqrt(_squared_delta(centres[b], mean, basis, centred)) - radii[b] - 1e-9  # round-off
+    near = np.flatnonzero(bounds < threshold)
+    near = near[np.argsort(bounds[near])]
+    heap_squared = np.empty(count)  # squared deltas: the same order, no root per posture
+    heap_row = np.empty(count, dtype=np.int64)
+    n, limit = 0, threshold * threshold
+    for b in near:
+        if n == count and bounds[b] >= np.sqrt(heap_squared[0]):
+            break
         for position in range(start[b], start[b + 1]):
-            row = order[position]
-            if skip[row]:
+            if skip[position]:
                 continue
-            squared = 0.0
-            for f in range(n_features):
-                centred[f] = X[row, f] - mean[f]
-                squared += centred[f] * centred[f]
-            for k in range(dimension):
-                coefficient = 0.0
-                for f in range(n_features):
-                    coefficient += basis[k, f] * centred[f]
-                squared -= coefficient * coefficient
-            delta = np.sqrt(max(squared, 0.0))
-            if delta < threshold:
-                rows[found] = row
-                deltas[found] = delta
-                found += 1
-    return rows[:found], deltas[:found]
+            squared = _squared_delta(points[position], mean, basis, centred)
+            if squared < limit and (n < count or squared < heap_squared[0]):
+                n = _offer(heap_squared, heap_row, n, squared, order[position])
+    return np.sort(heap_row[:n])
+
+
+@njit(cache=True, nogil=True)
+def _offer(heap_value, heap_row, n, value, row):
+    """Put (value, row) into a max-heap of capacity len(heap_value) holding n entries, dropping the
+    largest when full; returns the new count."""
+    if n < len(heap_value):  # sift up from the end
+        k = n
+        n += 1
+        while k > 0 and heap_value[(k - 1) // 2] < value:
+            heap_value[k], heap_row[k] = heap_value[(k - 1) // 2], heap_row[(k - 1) // 2]
+            k = (k - 1) // 2
+    else:  # replace the largest and sift down
+        k = 0
+        while 2 * k + 1 < n:
+            child = 2 * k + 1
+            if child + 1 < n and heap_value[child + 1] > heap_value[child]:
+                child += 1
+            if heap_value[child] <= value:
+                break
+            heap_value[k], heap_row[k] = heap_value[child], heap_row[child]
+            k = child
+    heap_value[k], heap_row[k] = value, row
+    return n
 
 
 def _sorted_contains(sorted_values: np.ndarray, queries: np.ndarray) -> np.ndarray:
@@ -324,6 +300,49 @@ def _sorted_contains(sorted_values: np.ndarray, queries: np.ndarray) -> np.ndarr
         return np.zeros(len(queries), dtype=bool)
     where = np.minimum(np.searchsorted(sorted_values, queries), len(sorted_values) - 1)
     return sorted_values[where] == queries
+
+
+_ACCEPTED, _UPGRADED, _REVERTED = 0, 1, 2
+
+
+@njit(cache=True)
+def _left_after(ascending_values, d):
+    """rho(d): the root of the variance left after the d largest of the eigenvalues."""
+    return np.sqrt(ascending_values[: len(ascending_values) - d].sum())
+
+
+@njit(cache=True)
+def _grown(X, rows, count, total, scatter, dimension, rho_upgrade, rho_accept):
+    """The accept / upgrade / revert test of 3.1.2.1 for ``rows`` entering a space of ``count`` members
+    with sums ``total`` and ``scatter`` at ``dimension``: returns (code, new sums, dimension, rho, mean,
+    basis). rho(d)^2 (Eq. 2) is the variance left after the first d principal directions; an order-0
+    space needs only the trace, so most steps (of seeds) take no eigendecomposition."""
+    n_features = X.shape[1]
+    entering = X[rows]
+    total = total + entering.sum(axis=0)
+    scatter = scatter + entering.T @ entering
+    n = count + len(rows)
+    mean = total / n
+    covariance = scatter / n - np.outer(mean, mean)
+    empty = np.empty((0, n_features))
+    if dimension == 0:
+        rho = np.sqrt(max(np.trace(covariance), 0.0))
+        if rho < rho_upgrade:
+            return _ACCEPTED, total, scatter, 0, rho, mean, empty
+    values, vectors = np.linalg.eigh(covariance)  # ascending
+    values = np.maximum(values, 0.0)
+    code, d = _ACCEPTED, dimension
+    if dimension == 0 or not _left_after(values, dimension) < rho_upgrade:
+        # rho(d) >= rho_th2: try one more direction, accepted if it brings rho under rho_th1
+        if dimension + 1 <= min(n - 1, n_features) and _left_after(values, dimension + 1) < rho_accept:
+            code, d = _UPGRADED, dimension + 1
+        else:
+            return _REVERTED, total, scatter, dimension, 0.0, mean, empty
+    rho = _left_after(values, d)
+    basis = np.empty((d, n_features))
+    for k in range(d):
+        basis[k] = vectors[:, n_features - 1 - k]
+    return code, total, scatter, d, rho, mean, basis
 
 
 def grow_once(space: Eigenspace, X: np.ndarray, candidates: np.ndarray, limits: Thresholds) -> str:
@@ -337,24 +356,17 @@ def grow_once(space: Eigenspace, X: np.ndarray, candidates: np.ndarray, limits: 
     if len(candidates) == 0:
         space.growing = False
         return "exhausted"
-    points = X[candidates]
-    count = space.size + len(candidates)
-    total, scatter = space.total + points.sum(axis=0), space.scatter + points.T @ points
-    d = space.dimension
-    rho = _rms_errors(count, total, scatter, upto=d)
-    if rho[d] < limits.rho_upgrade:
-        outcome = "accepted"
-    else:
-        rho = _rms_errors(count, total, scatter, upto=d + 1)
-        if len(rho) > d + 1 and rho[d + 1] < limits.rho_accept:
-            outcome, d = "upgraded", d + 1
-        else:
-            space.growing = False
-            return "reverted"
+    code, total, scatter, d, rho, mean, basis = _grown(
+        X, candidates, space.size, space.total, space.scatter, space.dimension, limits.rho_upgrade, limits.rho_accept
+    )
+    if code == _REVERTED:
+        space.growing = False
+        return "reverted"
+    outcome = "upgraded" if code == _UPGRADED else "accepted"
     held = space.members if space.held is None else space.held
-    space.members = np.sort(np.concatenate([space.members, candidates]))  # candidates are non-members
-    space.total, space.scatter, space.dimension, space.rho = total, scatter, d, float(rho[d])
-    space.mean, space.basis = subspace_from_moments(count, total, scatter, d)
+    space.members = np.sort(np.concatenate([space.members, candidates]), kind="stable")  # two sorted runs
+    space.total, space.scatter, space.dimension, space.rho = total, scatter, d, rho
+    space.mean, space.basis = mean, basis
     novel = candidates[~_sorted_contains(held, candidates)]
     if novel.size:
         space.held = np.sort(np.concatenate([held, novel]))
@@ -362,19 +374,146 @@ def grow_once(space: Eigenspace, X: np.ndarray, candidates: np.ndarray, limits: 
     return outcome + " again"
 
 
+OUTCOMES = ("accepted", "upgraded", "reverted", "exhausted", "accepted again", "upgraded again")
+_EXHAUSTED, _AGAIN = 3, 4  # outcome codes after _ACCEPTED, _UPGRADED, _REVERTED; "again" = code + _AGAIN
+
+
+def grow(
+    space: Eigenspace, X: np.ndarray, blocks: PostureBlocks, limits: Thresholds, max_steps: int | None = None
+) -> dict[str, int]:
+    """Grow one eigenspace until it stops (3.1.2.1), or for at most ``max_steps`` iterations: each takes
+    :func:`candidates_for` and applies :func:`grow_once`'s test, all in compiled code. A space grows
+    independently of the others, so spaces can grow in parallel threads (the kernel releases the GIL).
+    Returns how many iterations ended with each of :data:`OUTCOMES`."""
+    scratch = _scratch.__dict__.setdefault("masks", {})
+    if len(X) not in scratch:
+        scratch.clear()
+        scratch[len(X)] = (np.zeros(len(X), dtype=np.bool_), np.zeros(len(X), dtype=np.bool_))
+    inside, seen = scratch[len(X)]
+    held = space.members if space.held is None else space.held
+    members, held, total, scatter, dimension, rho, mean, basis, counts, stopped = _grow_until_stopped(
+        X, blocks.points, blocks.order, blocks.position, blocks.start, blocks.centres, blocks.radii, inside, seen,
+        space.members, held, space.total, space.scatter, space.dimension, space.rho, space.mean, space.basis,
+        limits.delta, limits.rho_upgrade, limits.rho_accept, 2**62 if max_steps is None else max_steps,
+    )  # fmt: skip
+    space.members, space.held, space.total, space.scatter = members, held, total, scatter
+    space.dimension, space.rho, space.mean, space.basis = int(dimension), float(rho), mean, basis
+    space.growing = not stopped
+    return dict(zip(OUTCOMES, counts.tolist(), strict=True))
+
+
+_scratch = threading.local()  # per thread: membership masks that the growing kernel leaves cleared
+
+
+@njit(cache=True, nogil=True)
+def _grow_until_stopped(
+    X, points, order, position, start, centres, radii, inside, seen, members, held, total, scatter, dimension, rho,
+    mean, basis, delta_th, rho_upgrade, rho_accept, max_steps,
+):  # fmt: skip
+    inside[position[members]] = True  # by position in block order, as the search reads it
+    seen[held] = True
+    counts = np.zeros(6, dtype=np.int64)
+    entered, novel = [members], [held]  # sorted arrays whose union is the new members / held postures
+    size, stopped = len(members), False
+    for _ in range(max_steps):
+        chosen = _block_candidates(points, order, start, centres, radii, inside, mean, basis, delta_th, size)
+        if len(chosen) == 0:
+            counts[_EXHAUSTED] += 1
+            stopped = True
+            break
+        code, new_total, new_scatter, new_dimension, new_rho, new_mean, new_basis = _grown(
+            X, chosen, size, total, scatter, dimension, rho_upgrade, rho_accept
+        )
+        if code == _REVERTED:
+            counts[_REVERTED] += 1
+            stopped = True
+            break
+        first_time = np.array([not seen[row] for row in chosen])
+        inside[position[chosen]] = True
+        seen[chosen] = True
+        entered.append(chosen)
+        if first_time.any():
+            novel.append(chosen[first_time])
+        counts[code if first_time.any() else code + _AGAIN] += 1
+        size += len(chosen)
+        total, scatter, dimension, rho, mean, basis = (
+            new_total,
+            new_scatter,
+            new_dimension,
+            new_rho,
+            new_mean,
+            new_basis,
+        )
+    members, held = _sorted_union(entered), _sorted_union(novel)
+    inside[position[members]] = False
+    seen[held] = False
+    return members, held, total, scatter, dimension, rho, mean, basis, counts, stopped
+
+
+@njit(cache=True, nogil=True)
+def _sorted_union(parts):
+    """The sorted concatenation of disjoint index arrays."""
+    out = np.empty(sum([len(part) for part in parts]), dtype=np.int64)
+    at = 0
+    for part in parts:
+        out[at : at + len(part)] = part
+        at += len(part)
+    return np.sort(out)
+
+
+def member_errors(spaces: list[Eigenspace], X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every (eigenspace, member) pair, laid out space by space: the owner's index, the posture and its
+    delta (Eq. 1), in one compiled pass."""
+    sizes = np.array([s.size for s in spaces], dtype=np.int64)
+    width = max(s.dimension for s in spaces)
+    bases = np.zeros((len(spaces), width, X.shape[1]))
+    for j, space in enumerate(spaces):
+        bases[j, : space.dimension] = space.basis
+    owner = np.repeat(np.arange(len(spaces)), sizes)
+    point = np.concatenate([s.members for s in spaces])
+    means = np.stack([s.mean for s in spaces])
+    dims = np.array([s.dimension for s in spaces], dtype=np.int64)
+    return owner, point, _pair_errors(X, point, owner, means, bases, dims)
+
+
+@njit(cache=True, nogil=True)
+def _pair_errors(X, point, owner, means, bases, dims):
+    out = np.empty(len(point))
+    centred = np.empty(X.shape[1])
+    for i in range(len(point)):
+        j = owner[i]
+        out[i] = np.sqrt(_squared_delta(X[point[i]], means[j], bases[j, : dims[j]], centred))
+    return out
+
+
+@njit(cache=True)
+def _beyond_best(point, error, n_points, keep):
+    """Which entries are not among the ``keep`` smallest errors of their posture (ties: first entry)."""
+    best_error = np.full((n_points, keep), np.inf)
+    best_entry = np.full((n_points, keep), -1, dtype=np.int64)
+    for i in range(len(point)):
+        p, e = point[i], error[i]
+        if e < best_error[p, keep - 1]:
+            k = keep - 1
+            while k > 0 and best_error[p, k - 1] > e:
+                best_error[p, k], best_entry[p, k] = best_error[p, k - 1], best_entry[p, k - 1]
+                k -= 1
+            best_error[p, k], best_entry[p, k] = e, i
+    dropped = np.ones(len(point), dtype=np.bool_)
+    for p in range(n_points):
+        for k in range(keep):
+            if best_entry[p, k] >= 0:
+                dropped[best_entry[p, k]] = False
+    return dropped
+
+
 def reduce_datapoints(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds, keep: int = 2) -> list[Eigenspace]:
     """Datapoint reduction (3.3.1): each posture stays in the ``keep`` eigenspaces that reconstruct it best;
     changed eigenspaces are refitted and lowered in dimension while rho stays under rho_th2."""
     if not spaces:
         return spaces
-    point = np.concatenate([s.members for s in spaces])
-    error = np.concatenate([reconstruction_errors(X, s, s.members) for s in spaces])
-    order = np.lexsort((error, point))
-    point_sorted = point[order]
-    first = np.r_[0, np.flatnonzero(point_sorted[1:] != point_sorted[:-1]) + 1]
-    rank = np.arange(len(order)) - np.repeat(first, np.diff(np.r_[first, len(order)]))
-    dropped = np.zeros(len(order), dtype=bool)
-    dropped[order[rank >= keep]] = True
+    _, point, error = member_errors(spaces, X)
+    dropped = _beyond_best(point, error, len(X), keep)
     # The entries are laid out space by space (members sorted), so each space's slice is contiguous.
     bounds = np.r_[0, np.cumsum([s.size for s in spaces])]
     out = []
@@ -393,17 +532,7 @@ def reduce_datapoints(spaces: list[Eigenspace], X: np.ndarray, limits: Threshold
 
 def lower_dimension(space: Eigenspace, X: np.ndarray, limits: Thresholds) -> Eigenspace:
     """Refit from the members at the lowest dimension whose error is still under rho_th2 (3.3.1)."""
-    refit(space, X)
-    if space.dimension == 0:
-        return space
-    rho = _rms_errors(space.size, space.total, space.scatter, upto=space.dimension)
-    d = min(space.dimension, len(rho) - 1)
-    while d > 0 and rho[d - 1] < limits.rho_upgrade:
-        d -= 1
-    if d != space.dimension:
-        space.dimension = d
-        refit(space, X)
-    return space
+    return refit(space, X, limits)
 
 
 def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> sp.csr_matrix:
@@ -420,9 +549,7 @@ def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) 
     d = np.array([s.dimension for s in spaces], dtype=float)
     rho = np.array([s.rho for s in spaces])
     diagonal = n - limits.k1 * d - limits.k2 * n * d - limits.k3 * n * rho
-    owner = np.concatenate([np.full(s.size, j) for j, s in enumerate(spaces)])
-    point = np.concatenate([s.members for s in spaces])
-    error = np.concatenate([reconstruction_errors(X, s, s.members) for s in spaces])
+    owner, point, error = member_errors(spaces, X)
     order = np.lexsort((owner, point))
     owner, point, error = owner[order], point[order], error[order]
     same = np.flatnonzero(point[1:] == point[:-1])  # pairs (after reduction a posture is in <= 2 spaces)
@@ -474,9 +601,7 @@ def unify(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> list[E
     spaces = [s for s in spaces if s.dimension > 0]
     if not spaces:
         return spaces
-    owner = np.concatenate([np.full(s.size, j) for j, s in enumerate(spaces)])
-    point = np.concatenate([s.members for s in spaces])
-    error = np.concatenate([reconstruction_errors(X, s, s.members) for s in spaces])
+    owner, point, error = member_errors(spaces, X)
     order = np.lexsort((error, point))
     point_sorted = point[order]
     best = order[np.r_[True, point_sorted[1:] != point_sorted[:-1]]]
@@ -511,6 +636,8 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
     tol : the cycle stops when at most ``tol * n_samples`` eigenspaces took a posture they had never held
         and the selection removed none (tol = 0: the paper's "no eigenspace can further be grown"; the
         last cycles before that only shuffle a few postures between order-0 eigenspaces).
+    n_jobs : threads that grow eigenspaces in parallel (joblib's convention: None = 1, -1 = all cores);
+        the result does not depend on it.
 
     Attributes
     ----------
@@ -534,6 +661,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         max_cycles: int = 200,
         growth_iterations: int | None = None,
         tol: float = 1e-3,
+        n_jobs: int | None = None,
     ):
         self.seed_scope = seed_scope
         self.sigma = sigma
@@ -547,6 +675,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         self.max_cycles = max_cycles
         self.growth_iterations = growth_iterations
         self.tol = tol
+        self.n_jobs = n_jobs
 
     def thresholds(self, X: np.ndarray) -> Thresholds:
         sigma = covariance_sigma(X, self.sigma_scale, self.sigma_norm) if self.sigma is None else float(self.sigma)
@@ -571,39 +700,38 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         if len(groups) != len(X):
             raise ValueError(f"groups has {len(groups)} entries for {len(X)} postures")
         limits = self.thresholds(X)
-        tree, blocks = cKDTree(X), posture_blocks(X)
+        blocks = posture_blocks(X)
         spaces = [refit(s, X) for s in make_seeds(groups, self.seed_scope)]
         history = []
-        for _cycle in range(self.max_cycles):
-            counts: dict[str, int] = {}
-            grew = 0
-            for _step in range(self.growth_iterations or 10**9):
+        threads = effective_n_jobs(self.n_jobs)
+        with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
+            for _cycle in range(self.max_cycles):
                 growing = [s for s in spaces if s.growing]
-                if not growing:
+                grown = (pool.map if pool else map)(
+                    lambda s: grow(s, X, blocks, limits, self.growth_iterations), growing
+                )
+                counts = {o: 0 for o in OUTCOMES}
+                for outcome in grown:
+                    for o, c in outcome.items():
+                        counts[o] += c
+                before = len(spaces)
+                spaces = reduce_datapoints(spaces, X, limits)
+                spaces = select_eigenspaces(spaces, X, limits)
+                history.append(
+                    {
+                        "outcomes": {o: c for o, c in counts.items() if c},
+                        "dimensions": np.bincount([s.dimension for s in spaces]).tolist(),
+                        "spaces_before_selection": before,
+                        "spaces_after_selection": len(spaces),
+                    }
+                )
+                # Stop when (almost) no eigenspace took a posture it never held and the selection removed
+                # none: a cycle that only re-grows postures lost in a reduction still lets the selection see
+                # (and drop) eigenspaces that have become redundant. Each cycle adds postures or removes a
+                # space, so the loop ends.
+                grew = counts["accepted"] + counts["upgraded"]  # iterations that took a posture never held
+                if grew <= self.tol * len(X) and before == len(spaces):
                     break
-                chosen = candidates_for(growing, X, tree, blocks, limits)
-                outcomes = [grow_once(s, X, c, limits) for s, c in zip(growing, chosen, strict=True)]
-                for o in outcomes:
-                    counts[o] = counts.get(o, 0) + 1
-                grew += sum(o in ("accepted", "upgraded") for o in outcomes)  # took a posture never held
-            before = len(spaces)
-            spaces = reduce_datapoints(spaces, X, limits)
-            spaces = select_eigenspaces(spaces, X, limits)
-            history.append(
-                {
-                    "outcomes": counts,
-                    "dimensions": np.bincount([s.dimension for s in spaces]).tolist(),
-                    "spaces_before_selection": before,
-                    "spaces_after_selection": len(spaces),
-                }
-            )
-            removed = before - len(spaces)
-            # Stop when (almost) no eigenspace took a posture it never held and the selection removed
-            # none: a cycle that only re-grows postures lost in a reduction still lets the selection see
-            # (and drop) eigenspaces that have become redundant. Each cycle adds postures or removes a
-            # space, so the loop ends.
-            if grew <= self.tol * len(X) and removed == 0:
-                break
         spaces = unify(spaces, X, limits)
         self.sigma_ = limits.sigma
         self.thresholds_ = limits

@@ -54,7 +54,22 @@ def _estimator(cfg: TaxonomyConfig) -> MultipleEigenspaces:
         k2=s.k2,
         tol=s.tol,
         max_cycles=s.max_cycles,
+        n_jobs=s.n_jobs,
     )
+
+
+def _resolved_dimensions(X: np.ndarray, true: np.ndarray, rho_upgrade: float) -> dict[str, int]:
+    """For each true grasp type, the smallest dimension at which all its postures, as one eigenspace, have
+    rho (Eq. 2) under rho_th2: the growing rule (3.1.2.1) accepts that eigenspace without asking for another
+    direction, so a family direction whose spread is hidden under the postures' noise at that level is one
+    the thresholds of Table 2 cannot resolve."""
+    out = {}
+    for label in np.unique(true):
+        points = X[true == label]
+        values = np.maximum(np.linalg.eigvalsh(np.atleast_2d(np.cov(points, rowvar=False, bias=True))), 0.0)
+        rho = np.sqrt(np.r_[np.cumsum(values)[::-1], 0.0])  # rho[d]: the variance left after d directions
+        out[str(label)] = int(np.argmax(rho < rho_upgrade))
+    return out
 
 
 def _scores(labels_true: np.ndarray, labels_found: np.ndarray) -> dict[str, float]:
@@ -95,6 +110,7 @@ def analyse_subject(
     matrix = references.matrix()
     true = postures["label"].to_numpy().astype(str)
     has_truth = bool(np.all(true != ""))
+    resolved = _resolved_dimensions(X, true, model.thresholds_.rho_upgrade) if has_truth else {}
     # Each posture's coordinates in the eigenspace that holds it (NaN beyond its dimension, or in none).
     coordinates = np.full((len(X), max(int(model.dimensions_.max(initial=0)), 1)), np.nan)
     for j in range(model.n_eigenspaces_):
@@ -124,6 +140,7 @@ def analyse_subject(
             row.update({"true_label": majority, "purity": purity, "name_matches_truth": best.answers_to(majority)})
             if family_dimensions is not None:
                 row["true_dimension"] = int(family_dimensions.get(majority, -1))
+                row["resolved_dimension"] = resolved[majority]
         rows.append(row)
         basis = np.vstack([model.means_[j], model.bases_[j]])
         for k, vector in enumerate(basis):
@@ -167,6 +184,9 @@ def analyse_subject(
                 entry.update({f"{name}_all_postures": value for name, value in scores_all.items()})
                 if method == "multiple_eigenspaces" and family_dimensions is not None:
                     entry["dimension_match"] = float(np.mean([r["dimension"] == r["true_dimension"] for r in rows]))
+                    entry["dimension_match_resolved"] = float(
+                        np.mean([r["dimension"] == r["resolved_dimension"] for r in rows])
+                    )
                 entry["kept_fraction"] = float(kept.mean())
                 score_rows.append(entry)
     result = SubjectTaxonomy(subject, postures, model, me_delta, pca_delta, names, ranges)
@@ -193,6 +213,9 @@ _COLUMNS = {
         "purity": Column("", "fraction of its postures from its most common true grasp type"),
         "name_matches_truth": Column("", "the taxonomy label is (an alias of) the true grasp type"),
         "true_dimension": Column("", "dimension of that grasp type's family in the lab"),
+        "resolved_dimension": Column(
+            "", "smallest dimension at which that type's postures, as one eigenspace, are under rho_th2"
+        ),
     },
     "eigenspace_basis": {
         "vector": Column("", "mean posture, or the k-th orthonormal direction"),
@@ -214,6 +237,7 @@ _COLUMNS = {
         "completeness": Column("", "1 = each true grasp type lies in one cluster (on the postures kept)"),
         "adjusted_rand": Column("", "adjusted Rand index against the true grasp types"),
         "dimension_match": Column("", "fraction of eigenspaces whose dimension equals their family's"),
+        "dimension_match_resolved": Column("", "fraction whose dimension equals their type's resolved_dimension"),
         "kept_fraction": Column("", "postures in eigenspaces of order >= 1"),
     },
 }
@@ -263,7 +287,10 @@ def build_taxonomy(
                 f"ARI {me.adjusted_rand:.3f} on {me.kept_fraction:.0%} of postures"
             )
             if "dimension_match" in me and np.isfinite(me.dimension_match):
-                line += f", dimension right for {me.dimension_match:.0%} of eigenspaces"
+                line += (
+                    f", dimension right for {me.dimension_match:.0%} of eigenspaces"
+                    f" ({me.dimension_match_resolved:.0%} against the dimension the thresholds resolve)"
+                )
             for method in ("kmeans", "gmm"):
                 other = score[score.method == method].iloc[0]
                 line += f"; {method} {other.homogeneity:.3f}/{other.completeness:.3f}/{other.adjusted_rand:.3f}"
