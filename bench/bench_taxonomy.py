@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -68,6 +69,6 @@ def eigenspaces_scaling() -> list[Figure]:
             higher_is_better=False,
             baseline=f"scikit-learn KMeans, n_init=10, {model.n_eigenspaces_} clusters, same postures",
             baseline_value=baseline,
-            notes="; ".join(lines),
+            notes="; ".join(lines) + f"; growing on all {os.cpu_count()} cores (KMeans uses them too)",
         )
     ]
