@@ -150,19 +150,23 @@ def test_growing_is_exhausted_when_no_datapoint_is_under_delta_th():
 
 
 # --- datapoint reduction (3.3.1) --------------------------------------------------------------------
-def _lab_spaces_after_one_cycle():
+def _lab_postures():
     from graspflow.lab.postures import closing_postures
 
     frame = closing_postures(150, np.random.default_rng(3))
-    X = frame[list(INNER_HAND_JOINTS)].to_numpy()
-    model = MultipleEigenspaces(max_cycles=1).fit(X, groups=frame["movement"].to_numpy())
+    return frame[list(INNER_HAND_JOINTS)].to_numpy(), frame["movement"].to_numpy()
+
+
+def _lab_spaces_after_one_cycle():
+    X, movements = _lab_postures()
+    model = MultipleEigenspaces(max_cycles=1).fit(X, groups=movements)
     spaces = [
         refit(Eigenspace(members=m, dimension=int(d)), X)
         for m, d in zip(model.members_, model.dimensions_, strict=True)
     ]
     # and their order-0 versions, of every size
     spaces += [refit(Eigenspace(members=m, dimension=0), X) for m in model.members_]
-    return X, frame["movement"].to_numpy(), spaces, model.thresholds_
+    return X, movements, spaces, model.thresholds_
 
 
 def test_block_search_gives_the_candidates_of_the_full_scan():
@@ -217,7 +221,7 @@ def test_compiled_growing_follows_the_step_by_step_reference():
 
 
 def test_threads_do_not_change_the_result():
-    X, movements, _, _ = _lab_spaces_after_one_cycle()
+    X, movements = _lab_postures()
     one = MultipleEigenspaces().fit(X, groups=movements)
     two = MultipleEigenspaces(n_jobs=2).fit(X, groups=movements)
     np.testing.assert_array_equal(one.labels_, two.labels_)

@@ -99,6 +99,14 @@ def _covariance(count: int, total: np.ndarray, scatter: np.ndarray) -> tuple[np.
     return mean, scatter / count - np.outer(mean, mean)
 
 
+@njit(cache=True)
+def rho_by_dimension(ascending_values):
+    """rho(d) (Eq. 2) for d = 0 .. D from the eigenvalues of the members' covariance (ascending, as eigh
+    gives them): the root of the variance left after the d largest."""
+    left = np.cumsum(np.maximum(ascending_values, 0.0))[::-1]
+    return np.sqrt(np.append(left, 0.0))
+
+
 def refit(space: Eigenspace, X: np.ndarray, limits: Thresholds | None = None) -> Eigenspace:
     """Recompute sums, mean, basis and rho from the members at the space's dimension, or with ``limits`` at
     the lowest dimension up to it whose error is still under rho_th2 (3.3.1); one eigendecomposition."""
@@ -108,7 +116,7 @@ def refit(space: Eigenspace, X: np.ndarray, limits: Thresholds | None = None) ->
     space.mean, cov = _covariance(space.size, space.total, space.scatter)
     if d:
         values, vectors = np.linalg.eigh(cov)
-        rho = np.sqrt(np.r_[np.cumsum(np.maximum(values, 0.0))[::-1], 0.0])  # rho[k]: after the k largest
+        rho = rho_by_dimension(values)
         while limits is not None and d > 0 and rho[d - 1] < limits.rho_upgrade:
             d -= 1
         space.basis, space.rho = vectors[:, ::-1][:, :d].T.copy(), float(rho[d])
@@ -306,12 +314,6 @@ _ACCEPTED, _UPGRADED, _REVERTED = 0, 1, 2
 
 
 @njit(cache=True)
-def _left_after(ascending_values, d):
-    """rho(d): the root of the variance left after the d largest of the eigenvalues."""
-    return np.sqrt(ascending_values[: len(ascending_values) - d].sum())
-
-
-@njit(cache=True)
 def _grown(X, rows, count, total, scatter, dimension, rho_upgrade, rho_accept):
     """The accept / upgrade / revert test of 3.1.2.1 for ``rows`` entering a space of ``count`` members
     with sums ``total`` and ``scatter`` at ``dimension``: returns (code, new sums, dimension, rho, mean,
@@ -330,19 +332,18 @@ def _grown(X, rows, count, total, scatter, dimension, rho_upgrade, rho_accept):
         if rho < rho_upgrade:
             return _ACCEPTED, total, scatter, 0, rho, mean, empty
     values, vectors = np.linalg.eigh(covariance)  # ascending
-    values = np.maximum(values, 0.0)
+    rho = rho_by_dimension(values)
     code, d = _ACCEPTED, dimension
-    if dimension == 0 or not _left_after(values, dimension) < rho_upgrade:
+    if dimension == 0 or not rho[dimension] < rho_upgrade:
         # rho(d) >= rho_th2: try one more direction, accepted if it brings rho under rho_th1
-        if dimension + 1 <= min(n - 1, n_features) and _left_after(values, dimension + 1) < rho_accept:
+        if dimension + 1 <= min(n - 1, n_features) and rho[dimension + 1] < rho_accept:
             code, d = _UPGRADED, dimension + 1
         else:
             return _REVERTED, total, scatter, dimension, 0.0, mean, empty
-    rho = _left_after(values, d)
     basis = np.empty((d, n_features))
     for k in range(d):
         basis[k] = vectors[:, n_features - 1 - k]
-    return code, total, scatter, d, rho, mean, basis
+    return code, total, scatter, d, rho[d], mean, basis
 
 
 def grow_once(space: Eigenspace, X: np.ndarray, candidates: np.ndarray, limits: Thresholds) -> str:
@@ -385,11 +386,9 @@ def grow(
     :func:`candidates_for` and applies :func:`grow_once`'s test, all in compiled code. A space grows
     independently of the others, so spaces can grow in parallel threads (the kernel releases the GIL).
     Returns how many iterations ended with each of :data:`OUTCOMES`."""
-    scratch = _scratch.__dict__.setdefault("masks", {})
-    if len(X) not in scratch:
-        scratch.clear()
-        scratch[len(X)] = (np.zeros(len(X), dtype=np.bool_), np.zeros(len(X), dtype=np.bool_))
-    inside, seen = scratch[len(X)]
+    if len(getattr(_scratch, "inside", ())) != len(X):
+        _scratch.inside, _scratch.seen = np.zeros(len(X), dtype=np.bool_), np.zeros(len(X), dtype=np.bool_)
+    inside, seen = _scratch.inside, _scratch.seen
     held = space.members if space.held is None else space.held
     members, held, total, scatter, dimension, rho, mean, basis, counts, stopped = _grow_until_stopped(
         X, blocks.points, blocks.order, blocks.position, blocks.start, blocks.centres, blocks.radii, inside, seen,
@@ -421,29 +420,21 @@ def _grow_until_stopped(
             counts[_EXHAUSTED] += 1
             stopped = True
             break
-        code, new_total, new_scatter, new_dimension, new_rho, new_mean, new_basis = _grown(
-            X, chosen, size, total, scatter, dimension, rho_upgrade, rho_accept
-        )
-        if code == _REVERTED:
+        step = _grown(X, chosen, size, total, scatter, dimension, rho_upgrade, rho_accept)
+        if step[0] == _REVERTED:
             counts[_REVERTED] += 1
             stopped = True
             break
+        code, total, scatter, dimension, rho, mean, basis = step
         first_time = np.array([not seen[row] for row in chosen])
         inside[position[chosen]] = True
         seen[chosen] = True
         entered.append(chosen)
-        if first_time.any():
+        fresh = first_time.any()
+        if fresh:
             novel.append(chosen[first_time])
-        counts[code if first_time.any() else code + _AGAIN] += 1
+        counts[code if fresh else code + _AGAIN] += 1
         size += len(chosen)
-        total, scatter, dimension, rho, mean, basis = (
-            new_total,
-            new_scatter,
-            new_dimension,
-            new_rho,
-            new_mean,
-            new_basis,
-        )
     members, held = _sorted_union(entered), _sorted_union(novel)
     inside[position[members]] = False
     seen[held] = False

@@ -14,7 +14,7 @@ from sklearn.mixture import GaussianMixture
 from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.io.artifacts import Column, Table
 from graspflow.taxonomy.config import TaxonomyConfig
-from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
+from graspflow.taxonomy.eigenspaces import MultipleEigenspaces, rho_by_dimension
 from graspflow.taxonomy.postures import movement_postures
 from graspflow.taxonomy.references import ReferenceSet, distances_to_segment
 
@@ -66,8 +66,7 @@ def _resolved_dimensions(X: np.ndarray, true: np.ndarray, rho_upgrade: float) ->
     out = {}
     for label in np.unique(true):
         points = X[true == label]
-        values = np.maximum(np.linalg.eigvalsh(np.atleast_2d(np.cov(points, rowvar=False, bias=True))), 0.0)
-        rho = np.sqrt(np.r_[np.cumsum(values)[::-1], 0.0])  # rho[d]: the variance left after d directions
+        rho = rho_by_dimension(np.linalg.eigvalsh(np.atleast_2d(np.cov(points, rowvar=False, bias=True))))
         out[str(label)] = int(np.argmax(rho < rho_upgrade))
     return out
 
