@@ -48,7 +48,7 @@ def run(ctx: StageContext) -> StageOutput:
     return StageOutput(tables, result.summary, figures)
 
 
-STAGE = StageSpec(name="taxonomy", code_version="6", input_files=_inputs, run=run)
+STAGE = StageSpec(name="taxonomy", code_version="7", input_files=_inputs, run=run)
 
 HELP = (
     "Build a data-driven grasp taxonomy with Multiple Eigenspaces (seed 000, section 3): 20 postures per grasp "

@@ -262,6 +262,30 @@ def test_savings_matrix_entries_follow_eq_4_and_eq_7():
     assert C[0, 1] == C[1, 0]
 
 
+def test_shared_postures_give_back_their_costlier_encoding():
+    # A plane (z = 0) holds a grid and a band of 40 postures; a 1-D strip along the band holds the band too.
+    rng = np.random.default_rng(7)
+    grid = np.stack(np.meshgrid(np.linspace(0, 1, 8), np.linspace(0, 1, 8)), axis=-1).reshape(-1, 2)
+    band = np.c_[np.linspace(0, 1, 40), 0.5 + rng.normal(0, 0.06, 40)]
+    X = np.c_[np.vstack([grid, band]), np.zeros(len(grid) + 40)]
+    limits = Thresholds(sigma=SIGMA, delta=0.2, rho_upgrade=0.12, rho_accept=0.1, k3=1.1, k2=1.0 / 24)
+    plane = space(X, range(len(X)), dimension=2)
+    strip = space(X, range(len(grid), len(X)), dimension=1)
+    assert plane.rho < 1e-12 and strip.rho > limits.k2 / limits.k3
+    # The strip's encoding (1 coefficient + its error) costs more than the plane's (2 coefficients, exact),
+    # so c_jk gives back the strip's: c_ss + 2 c_ps = -K1, the strip is redundant.
+    C = savings_matrix([plane, strip], X, limits).toarray()
+    strip_cost = limits.k2 * 1 + limits.k3 * strip.rho
+    assert C[0, 1] == pytest.approx(40 * 0.5 * (-1.0 + strip_cost))
+    assert C[1, 1] + 2 * C[0, 1] == pytest.approx(-limits.k1)
+    assert [s is plane for s in select_eigenspaces([plane, strip], X, limits)] == [True]
+    # On an exact line the strip is the cheaper code of its postures: the plane's encoding is given back.
+    X[len(grid) :, 1] = 0.5
+    plane, strip = space(X, range(len(X)), dimension=2), space(X, range(len(grid), len(X)), dimension=1)
+    C = savings_matrix([plane, strip], X, limits).toarray()
+    assert C[0, 1] == pytest.approx(40 * 0.5 * (-1.0 + limits.k2 * 2), abs=1e-6)
+
+
 def test_selection_drops_a_duplicate_keeps_disjoint_spaces_and_rejects_a_poor_one():
     X = np.vstack([_line_points(12), _line_points(12, offset=np.array([0.0, 2.0, 0.0]))])
     first, duplicate = space(X, range(12), 1), space(X, range(12), 1)
@@ -304,6 +328,30 @@ def test_estimator_contract_predict_and_transform():
     assert model.predict(far)[0] == -1
     with pytest.raises(ValueError, match="groups"):
         MultipleEigenspaces().fit(X, groups=movements[:-1])
+
+
+def test_lab_families_come_out_with_their_grasp_type_and_dimension():
+    """The issue's bars on the lab's families (without markers or a fit), over 8 draws of 114 movements:
+    measured 0.81 of the eigenspaces with the family's dimension (0.70 with session 4's lab and Eq. 7
+    reading), homogeneity 0.97, completeness 0.92."""
+    from sklearn.metrics import completeness_score, homogeneity_score
+
+    from graspflow.lab.grasp_types import grasp_type
+    from graspflow.lab.postures import closing_postures
+
+    matches, homogeneity, completeness = [], [], []
+    for seed in range(8):
+        frame = closing_postures(114, np.random.default_rng(seed))
+        X, truth = frame[list(INNER_HAND_JOINTS)].to_numpy(), frame["label"].to_numpy()
+        model = MultipleEigenspaces(n_jobs=-1).fit(X, groups=frame["movement"].to_numpy())
+        for members, dimension in zip(model.members_, model.dimensions_, strict=True):
+            names, counts = np.unique(truth[members], return_counts=True)
+            matches.append(dimension == grasp_type(names[np.argmax(counts)]).dimension)
+        kept = model.labels_ >= 0
+        homogeneity.append(homogeneity_score(truth[kept], model.labels_[kept]))
+        completeness.append(completeness_score(truth[kept], model.labels_[kept]))
+    assert np.mean(matches) >= 0.76
+    assert np.mean(homogeneity) >= 0.95 and np.mean(completeness) >= 0.88
 
 
 # --- posture selection ------------------------------------------------------------------------------

@@ -41,7 +41,7 @@ from graspflow.lab.icub import simulate_demonstrations
 from graspflow.lab.mocap import sample_subject, select_objects, simulate_session
 
 MANIFEST = "lab_manifest.json"
-LAB_CODE_VERSION = "4"  # bump whenever the generated files change for the same config
+LAB_CODE_VERSION = "5"  # bump whenever the generated files change for the same config
 _STREAMS = ("mocap", "contactpose", "icub", "cups")
 
 

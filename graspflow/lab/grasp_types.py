@@ -9,7 +9,11 @@ A posture of type T is ``base_T + c1 * d1_T (+ c2 * d2_T)``. ``c1`` is the hand'
 3 cm from the type's mid-size object (positive = more open): the fingers open along a designed
 direction and, for grasps where the thumb opposes the fingers, the thumb's joints are solved by least
 squares on a nominal lab hand so that the thumb pad meets the fingers at exactly that aperture. ``c2``
-is a second property of the object (2-D families), in [-1, 1].
+(2-D families: medium wrap, sphere, tripod) is how the object sits in the hand, drawn per grasp in
+[-1, 1]. Its direction moves 35-39 deg of joint angle per unit, several times the per-grasp noise
+(2 deg per joint, about 10 deg over 24 joints), so that the family is 2-D at the error level seed 000's
+Table 2 works at (rho_th1 = sigma, about 11 deg on the lab), and it stays inside the joint limits so that
+the family stays linear.
 """
 
 from __future__ import annotations
@@ -114,7 +118,9 @@ _DESIGNED: tuple[GraspType, ...] = (
             wrist_flex=-5,
         ),
         _vector(**_fingers(ALL, -10, -15, -10), **_thumb(cmc_flex=-10, ip_flex=-10)),
-        _vector(**_thumb(cmc_rot=10, mcp_flex=12, ip_flex=15), index_mcp_flex=5),
+        # c2: the handle held deep in the palm (+: knuckles flexed, fingers straighter, thumb adducted) or in
+        # the fingers (-)
+        _vector(**_fingers(ALL, 12, -10, -8), **_thumb(cmc_abd=-10)),
     ),
     _type(
         "adducted_thumb",
@@ -148,7 +154,10 @@ _DESIGNED: tuple[GraspType, ...] = (
             little_cmc_flex=25,
         ),
         _vector(**_fingers(ALL, -8, -15, -10), **_thumb(cmc_abd=10)),
-        _vector(index_mcp_abd=5, ring_mcp_abd=-5, little_mcp_abd=-5, **_thumb(cmc_flex=-8)),
+        # c2: fingertip contact (+, knuckles flexed, fingers straighter) or the fingers curled round the ball (-)
+        _vector(
+            **_fingers(ALL, 12, -12, -8), index_mcp_abd=3, ring_mcp_abd=-3, little_mcp_abd=-3, **_thumb(cmc_flex=-10)
+        ),
     ),
     _type(
         "thumb_4_finger",
@@ -198,7 +207,8 @@ _DESIGNED: tuple[GraspType, ...] = (
             **_thumb(45, 55, 50, 15, 20),
         ),
         _vector(**_fingers(("index", "middle"), -10, -12), **_thumb(cmc_abd=10)),
-        _vector(index_pip_flex=10, index_dip_flex=8, middle_pip_flex=-5, **_thumb(ip_flex=8)),
+        # c2: the index curled over the object and the middle finger under it (+), or the reverse (-)
+        _vector(index_pip_flex=15, index_dip_flex=25, middle_pip_flex=-12, middle_dip_flex=-10, **_thumb(cmc_abd=12)),
     ),
     _type(
         "lateral_pinch",

@@ -530,8 +530,12 @@ def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) 
     """The MDL savings matrix C of Eq. 3 (sparse: only eigenspaces that share postures interact).
 
     Diagonal, Eq. 4 with K2 kept (3.3.2): c_jj = K0 #E_j - K1 d_j - K2 #E_j d_j - K3 #E_j rho_j.
-    Off-diagonal, Eq. 7: c_jk = #E_jk (-K0 + K2 d_jk + K3 rho_jk) / 2, rho_jk the larger of the RMS errors
-    of the shared postures in E_j and in E_k (the encoding that is not needed), d_jk the larger dimension.
+    Off-diagonal, Eq. 7: c_jk = #E_jk (-K0 + K2 d_jk + K3 rho_jk) / 2. When both eigenspaces are kept, each
+    shared posture needs only one of its two encodings, so c_jk gives back the costlier one: d_jk and rho_jk
+    (the RMS error of the shared postures, "the maximal error ... w.r.t. E_j and E_k") belong to the same
+    eigenspace, the one whose K2 d + K3 rho is larger. Taking d_jk and rho_jk from different eigenspaces
+    would give back more than was paid, and a 1-D strip lying inside a 2-D eigenspace would gain
+    n K2 - K1 by staying.
     The halving is because h^T C h counts every pair twice (c_jk and c_kj), as in Leonardis et al.'s
     formulation; without it a shared posture's saving would be taken back twice.
     """
@@ -548,12 +552,12 @@ def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) 
     keys = rows * r + columns
     unique, inverse = np.unique(keys, return_inverse=True)
     count = np.bincount(inverse)
-    # rho_jk: the larger of the two RMS errors of the shared postures, in E_j and in E_k.
     rms_j = np.sqrt(np.bincount(inverse, error[same] ** 2) / count)
     rms_k = np.sqrt(np.bincount(inverse, error[same + 1] ** 2) / count)
-    largest = np.maximum(rms_j, rms_k)
-    dim_pair = np.maximum(d[unique // r], d[unique % r])
-    values = count * 0.5 * (-1.0 + limits.k2 * dim_pair + limits.k3 * largest)
+    # Per shared posture, the cost of its encoding in E_j and in E_k (coefficients and error).
+    cost_j = limits.k2 * d[unique // r] + limits.k3 * rms_j
+    cost_k = limits.k2 * d[unique % r] + limits.k3 * rms_k
+    values = count * 0.5 * (-1.0 + np.maximum(cost_j, cost_k))
     upper = sp.coo_matrix((values, (unique // r, unique % r)), shape=(r, r))
     return (upper + upper.T + sp.diags(diagonal)).tocsr()
 
