@@ -21,6 +21,8 @@ from graspflow.taxonomy.eigenspaces import (
     grow_once,
     lower_dimension,
     make_seeds,
+    member_errors,
+    pairs_beyond_best,
     posture_blocks,
     reconstruction_errors,
     reduce_datapoints,
@@ -227,6 +229,24 @@ def test_threads_do_not_change_the_result():
     np.testing.assert_array_equal(one.labels_, two.labels_)
     np.testing.assert_array_equal(one.dimensions_, two.dimensions_)
     assert one.history_ == two.history_
+
+
+def test_reduction_keeps_the_two_best_pairs_of_each_posture_on_any_number_of_threads():
+    """The compiled reduction (pairs cut into per-thread ranges, best lists merged) against a sort of all
+    (posture, delta, pair) triples."""
+    X, movements = _lab_postures()
+    limits, blocks = MultipleEigenspaces().thresholds(X), posture_blocks(X)
+    spaces = [refit(s, X) for s in make_seeds(movements, 4)][::5]
+    for space in spaces:  # as in a first cycle, before its reduction
+        grow(space, X, blocks, limits)
+    _, point, error = member_errors(spaces, X)
+    order = np.lexsort((np.arange(len(point)), error, point))  # by posture, then delta, then pair
+    rank = np.empty(len(point), dtype=np.int64)
+    starts = np.r_[True, point[order][1:] != point[order][:-1]]
+    rank[order] = np.arange(len(point)) - np.maximum.accumulate(np.where(starts, np.arange(len(point)), 0))
+    assert len(point) > 2 * len(X)  # most postures are in more than two eigenspaces
+    for threads in (1, 2, 3):
+        np.testing.assert_array_equal(pairs_beyond_best(spaces, X, 2, threads), rank >= 2)
 
 
 def test_reduction_keeps_each_posture_in_its_two_best_eigenspaces_and_lowers_dimensions():

@@ -452,19 +452,23 @@ def _sorted_union(parts):
     return np.sort(out)
 
 
+def _stacked(spaces: list[Eigenspace]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Means, bases (zero-padded to the largest dimension) and dimensions of ``spaces``, for the kernels."""
+    width = max(s.dimension for s in spaces)
+    bases = np.zeros((len(spaces), width, len(spaces[0].mean)))
+    for j, space in enumerate(spaces):
+        bases[j, : space.dimension] = space.basis
+    dims = np.array([s.dimension for s in spaces], dtype=np.int64)
+    return np.stack([s.mean for s in spaces]), bases, dims
+
+
 def member_errors(spaces: list[Eigenspace], X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every (eigenspace, member) pair, laid out space by space: the owner's index, the posture and its
     delta (Eq. 1), in one compiled pass."""
     sizes = np.array([s.size for s in spaces], dtype=np.int64)
-    width = max(s.dimension for s in spaces)
-    bases = np.zeros((len(spaces), width, X.shape[1]))
-    for j, space in enumerate(spaces):
-        bases[j, : space.dimension] = space.basis
     owner = np.repeat(np.arange(len(spaces)), sizes)
     point = np.concatenate([s.members for s in spaces])
-    means = np.stack([s.mean for s in spaces])
-    dims = np.array([s.dimension for s in spaces], dtype=np.int64)
-    return owner, point, _pair_errors(X, point, owner, means, bases, dims)
+    return owner, point, _pair_errors(X, point, owner, *_stacked(spaces))
 
 
 @njit(cache=True, nogil=True)
@@ -477,35 +481,77 @@ def _pair_errors(X, point, owner, means, bases, dims):
     return out
 
 
-@njit(cache=True)
-def _beyond_best(point, error, n_points, keep):
-    """Which entries are not among the ``keep`` smallest errors of their posture (ties: first entry)."""
-    best_error = np.full((n_points, keep), np.inf)
-    best_entry = np.full((n_points, keep), -1, dtype=np.int64)
-    for i in range(len(point)):
-        p, e = point[i], error[i]
+@njit(cache=True, nogil=True)
+def _best_pairs(X, point, offsets, lo, hi, means, bases, dims, keep):
+    """For the pairs ``lo:hi`` (pair i: posture point[i] in the space j with offsets[j] <= i < offsets[j + 1]),
+    each posture's ``keep`` smallest deltas and their pairs, in order (ties: the earlier pair)."""
+    best_error = np.full((len(X), keep), np.inf)
+    best_pair = np.full((len(X), keep), -1, dtype=np.int64)
+    centred = np.empty(X.shape[1])
+    j = np.searchsorted(offsets, lo, side="right") - 1
+    for i in range(lo, hi):
+        while i >= offsets[j + 1]:
+            j += 1
+        p = point[i]
+        e = np.sqrt(_squared_delta(X[p], means[j], bases[j, : dims[j]], centred))  # as member_errors
         if e < best_error[p, keep - 1]:
             k = keep - 1
             while k > 0 and best_error[p, k - 1] > e:
-                best_error[p, k], best_entry[p, k] = best_error[p, k - 1], best_entry[p, k - 1]
+                best_error[p, k], best_pair[p, k] = best_error[p, k - 1], best_pair[p, k - 1]
                 k -= 1
-            best_error[p, k], best_entry[p, k] = e, i
-    dropped = np.ones(len(point), dtype=np.bool_)
-    for p in range(n_points):
+            best_error[p, k], best_pair[p, k] = e, i
+    return best_error, best_pair
+
+
+@njit(cache=True, nogil=True)
+def _merged_best(error_a, pair_a, error_b, pair_b):
+    """Merge two per-posture best lists, ``a`` from pairs before ``b``'s (so ``a`` wins ties)."""
+    keep = error_a.shape[1]
+    error, pair = np.empty_like(error_a), np.empty_like(pair_a)
+    for p in range(len(error_a)):
+        ia = ib = 0
         for k in range(keep):
-            if best_entry[p, k] >= 0:
-                dropped[best_entry[p, k]] = False
+            if error_a[p, ia] <= error_b[p, ib]:
+                error[p, k], pair[p, k] = error_a[p, ia], pair_a[p, ia]
+                ia += 1
+            else:
+                error[p, k], pair[p, k] = error_b[p, ib], pair_b[p, ib]
+                ib += 1
+    return error, pair
+
+
+def pairs_beyond_best(spaces: list[Eigenspace], X: np.ndarray, keep: int, threads: int) -> np.ndarray:
+    """Which (eigenspace, member) pairs, laid out space by space, are not among the ``keep`` that
+    reconstruct their posture best (ties: the earlier pair). The pairs are cut into ``threads`` ranges
+    whose best lists are merged: no per-pair error is stored (the first cycle holds 10^8 pairs)."""
+    point = np.concatenate([s.members for s in spaces])
+    offsets = np.r_[0, np.cumsum([s.size for s in spaces])].astype(np.int64)
+    means, bases, dims = _stacked(spaces)
+    cuts = np.linspace(0, len(point), threads + 1).astype(np.int64)
+
+    def part(k):
+        return _best_pairs(X, point, offsets, cuts[k], cuts[k + 1], means, bases, dims, keep)
+
+    with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
+        parts = list((pool.map if pool else map)(part, range(threads)))
+    error, pair = parts[0]
+    for other in parts[1:]:
+        error, pair = _merged_best(error, pair, *other)
+    dropped = np.ones(len(point), dtype=bool)
+    dropped[pair[pair >= 0]] = False
     return dropped
 
 
-def reduce_datapoints(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds, keep: int = 2) -> list[Eigenspace]:
+def reduce_datapoints(
+    spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds, keep: int = 2, n_jobs: int | None = None
+) -> list[Eigenspace]:
     """Datapoint reduction (3.3.1): each posture stays in the ``keep`` eigenspaces that reconstruct it best;
-    changed eigenspaces are refitted and lowered in dimension while rho stays under rho_th2."""
+    changed eigenspaces are refitted and lowered in dimension while rho stays under rho_th2. ``n_jobs``
+    threads share the error computation (the result does not depend on it)."""
     if not spaces:
         return spaces
-    _, point, error = member_errors(spaces, X)
-    dropped = _beyond_best(point, error, len(X), keep)
-    # The entries are laid out space by space (members sorted), so each space's slice is contiguous.
+    dropped = pairs_beyond_best(spaces, X, keep, effective_n_jobs(n_jobs))
+    # The pairs are laid out space by space (members sorted), so each space's slice is contiguous.
     bounds = np.r_[0, np.cumsum([s.size for s in spaces])]
     out = []
     for j, space in enumerate(spaces):
@@ -710,7 +756,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
                     for o, c in outcome.items():
                         counts[o] += c
                 before = len(spaces)
-                spaces = reduce_datapoints(spaces, X, limits)
+                spaces = reduce_datapoints(spaces, X, limits, n_jobs=self.n_jobs)
                 spaces = select_eigenspaces(spaces, X, limits)
                 history.append(
                     {
