@@ -580,8 +580,8 @@ def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) 
     shared posture needs only one of its two encodings, so c_jk gives back the costlier one: d_jk and rho_jk
     (the RMS error of the shared postures, "the maximal error ... w.r.t. E_j and E_k") belong to the same
     eigenspace, the one whose K2 d + K3 rho is larger. Taking d_jk and rho_jk from different eigenspaces
-    would give back more than was paid, and a 1-D strip lying inside a 2-D eigenspace would gain
-    n K2 - K1 by staying.
+    would give back more than was paid: a 1-D strip of n postures lying inside a 2-D eigenspace would gain
+    at least n K2 - K1 by staying.
     The halving is because h^T C h counts every pair twice (c_jk and c_kj), as in Leonardis et al.'s
     formulation; without it a shared posture's saving would be taken back twice.
     """
