@@ -14,6 +14,7 @@ from graspflow.taxonomy.eigenspaces import (
     MultipleEigenspaces,
     Thresholds,
     best_candidates,
+    best_memberships,
     candidates_for,
     covariance_sigma,
     errors_to_all,
@@ -22,7 +23,6 @@ from graspflow.taxonomy.eigenspaces import (
     lower_dimension,
     make_seeds,
     member_errors,
-    pairs_beyond_best,
     posture_blocks,
     reconstruction_errors,
     reduce_datapoints,
@@ -246,7 +246,7 @@ def test_reduction_keeps_the_two_best_pairs_of_each_posture_on_any_number_of_thr
     rank[order] = np.arange(len(point)) - np.maximum.accumulate(np.where(starts, np.arange(len(point)), 0))
     assert len(point) > 2 * len(X)  # most postures are in more than two eigenspaces
     for threads in (1, 2, 3):
-        np.testing.assert_array_equal(pairs_beyond_best(spaces, X, 2, threads), rank >= 2)
+        np.testing.assert_array_equal(np.concatenate(best_memberships(spaces, X, 2, threads)), rank < 2)
 
 
 def test_reduction_keeps_each_posture_in_its_two_best_eigenspaces_and_lowers_dimensions():
@@ -352,8 +352,8 @@ def test_estimator_contract_predict_and_transform():
 
 def test_lab_families_come_out_with_their_grasp_type_and_dimension():
     """The issue's bars on the lab's families (without markers or a fit), over 8 draws of 114 movements:
-    measured 0.81 of the eigenspaces with the family's dimension (0.70 with session 4's lab and Eq. 7
-    reading), homogeneity 0.97, completeness 0.92."""
+    measured 0.81 of the eigenspaces with the family's dimension (0.70 over 4 draws with session 4's lab
+    and Eq. 7 reading), homogeneity 0.97, completeness 0.92."""
     from sklearn.metrics import completeness_score, homogeneity_score
 
     from graspflow.lab.grasp_types import grasp_type

@@ -520,10 +520,11 @@ def _merged_best(error_a, pair_a, error_b, pair_b):
     return error, pair
 
 
-def pairs_beyond_best(spaces: list[Eigenspace], X: np.ndarray, keep: int, threads: int) -> np.ndarray:
-    """Which (eigenspace, member) pairs, laid out space by space, are not among the ``keep`` that
-    reconstruct their posture best (ties: the earlier pair). The pairs are cut into ``threads`` ranges
-    whose best lists are merged: no per-pair error is stored (the first cycle holds 10^8 pairs)."""
+def best_memberships(spaces: list[Eigenspace], X: np.ndarray, keep: int, threads: int) -> list[np.ndarray]:
+    """For each eigenspace, which of its members it reconstructs among the ``keep`` best of all eigenspaces
+    holding that posture (ties: the earlier eigenspace). The (eigenspace, member) pairs are cut into
+    ``threads`` ranges whose per-posture best lists are merged; no error is stored per pair (about
+    2 x 10^8 pairs in the first cycle at 100,000 postures)."""
     point = np.concatenate([s.members for s in spaces])
     offsets = np.r_[0, np.cumsum([s.size for s in spaces])].astype(np.int64)
     means, bases, dims = _stacked(spaces)
@@ -537,9 +538,9 @@ def pairs_beyond_best(spaces: list[Eigenspace], X: np.ndarray, keep: int, thread
     error, pair = parts[0]
     for other in parts[1:]:
         error, pair = _merged_best(error, pair, *other)
-    dropped = np.ones(len(point), dtype=bool)
-    dropped[pair[pair >= 0]] = False
-    return dropped
+    kept = np.zeros(len(point), dtype=bool)
+    kept[pair[pair >= 0]] = True
+    return np.split(kept, offsets[1:-1])  # the pairs are laid out space by space
 
 
 def reduce_datapoints(
@@ -550,16 +551,12 @@ def reduce_datapoints(
     threads share the error computation (the result does not depend on it)."""
     if not spaces:
         return spaces
-    dropped = pairs_beyond_best(spaces, X, keep, effective_n_jobs(n_jobs))
-    # The pairs are laid out space by space (members sorted), so each space's slice is contiguous.
-    bounds = np.r_[0, np.cumsum([s.size for s in spaces])]
     out = []
-    for j, space in enumerate(spaces):
-        gone = dropped[bounds[j] : bounds[j + 1]]
-        if not gone.any():
+    for space, kept in zip(spaces, best_memberships(spaces, X, keep, effective_n_jobs(n_jobs)), strict=True):
+        if kept.all():
             out.append(space)
             continue
-        space.members = space.members[~gone]
+        space.members = space.members[kept]
         if space.size == 0:
             continue
         space.growing = True  # its candidates changed: let it try again in the next cycle
