@@ -8,7 +8,8 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from bench.harness import Figure, benchmark, figure
-from graspflow.fit.tracking import FilterSettings, fit_trial
+from graspflow.fit.config import FilterConfig
+from graspflow.fit.tracking import fit_trial
 from graspflow.hand.model import HandModel, limits_tree
 from graspflow.io.layouts import load_layout
 
@@ -35,7 +36,7 @@ def fit_ekf_throughput() -> list[Figure]:
     model = HandModel.create(layout)
     rate = 480.0
     positions = _recording(model, 20_000, rate)
-    settings = FilterSettings(smoother=False)
+    settings = FilterConfig(smoother=False)
     free, locked = np.arange(32), np.zeros(32)
     fit_trial(model, positions[:500], rate, free, locked, settings)  # compile / warm the caches
     start = time.perf_counter()
@@ -79,16 +80,11 @@ def fit_ekf_throughput() -> list[Figure]:
 @benchmark
 def fit_lab_mocap() -> list[Figure]:
     """The whole default virtual-lab mocap (2 subjects x 2 sessions x 57 grasps at 480 Hz) through grasp-fit."""
-    from pathlib import Path
-
-    from graspflow.config.loading import load_config
+    from bench.harness import default_config
     from graspflow.fit.run import fit_markers
     from graspflow.ingest.build import ingest
-    from graspflow.lab.build import generate_lab, lab_is_current
 
-    config = load_config(Path(__file__).resolve().parents[1] / "configs" / "default.yaml")
-    if lab_is_current(config.lab, config.seed) is not None:
-        generate_lab(config.lab, config.seed)
+    config = default_config()
     sources = [s for s in config.ingest.sources if s.kind == "c3d"]
     tables = ingest(config.ingest.model_copy(update={"sources": sources})).tables
     markers, trials = tables["markers"].frame, tables["trials"].frame

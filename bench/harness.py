@@ -75,6 +75,17 @@ def best_of(function: Callable[[], object], repeats: int = 3) -> float:
     return min(times)
 
 
+def default_config():
+    """``configs/default.yaml``, loaded after its lab data are generated (or found current), as
+    ``graspflow run`` does: a fresh clone benchmarks without an earlier run."""
+    from stages.registry import PIPELINE, load
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "default.yaml"
+    early = load(path, only=("run_dir", "seed", "lab"))
+    PIPELINE.run(early, ["lab"])
+    return load(path)
+
+
 def write(figures: list[Figure], out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -37,3 +37,8 @@ class ArtifactError(GraspflowError):
 
 class StageNotBuiltError(GraspflowError):
     """The stage exists in the design but is not implemented in this version."""
+
+
+class DataError(InputError, ValueError):
+    """Data an estimator cannot work on (no spread, too few samples): a user error, and a ValueError to
+    scikit-learn's conventions, so that estimators keep their contract while the CLI prints one line."""

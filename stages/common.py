@@ -1,11 +1,10 @@
-"""What every stage command shares: the stage contract, the runner, progress and the error handler."""
+"""What every stage command shares: progress bars, printing an execution, the error handler, the one-stage app."""
 
 from __future__ import annotations
 
 import functools
 import sys
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated
 
@@ -13,53 +12,23 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-import graspflow
-from graspflow.config.loading import GraspflowConfig, load_config
 from graspflow.errors import GraspflowError
-from graspflow.io.artifacts import (
-    Provenance,
-    Table,
-    artifact_path,
-    ensure_writable,
-    write_figure,
-    write_tables,
-    write_text,
-)
-from graspflow.io.hashing import sha256_file
-from graspflow.pipeline.staleness import why_stale
+from graspflow.pipeline.contract import Stage
+from graspflow.pipeline.runner import Execution
 
 EXIT_USER_ERROR = 2
 console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
-@dataclass(frozen=True)
-class StageOutput:
-    tables: dict[str, Table]
-    summary: list[str] = field(default_factory=list)
-    figures: dict[str, object] = field(default_factory=dict)  # file stem -> matplotlib figure
-    files: dict[str, str] = field(default_factory=dict)  # path relative to the stage folder -> text
+def progress_bars(quiet: bool) -> Callable[[str, int | None], Callable[[Iterator], Iterator]]:
+    """A progress factory: wraps an iterator in a rich bar (silent with --quiet)."""
 
-
-@dataclass(frozen=True)
-class StageContext:
-    config: GraspflowConfig
-    stage_dir: Path
-    quiet: bool
-
-    def progress(self, description: str, total: int | None = None) -> Callable[[Iterator], Iterator]:
-        """Wrap an iterator in a rich progress bar (silent with --quiet or when not on a terminal)."""
-        quiet = self.quiet
-
+    def factory(description: str, total: int | None = None) -> Callable[[Iterator], Iterator]:
         def wrap(items: Iterator) -> Iterator:
             if quiet:
                 yield from items
                 return
-            columns = (
-                TextColumn("{task.description}"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TimeElapsedColumn(),
-            )
+            columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
             with Progress(*columns, console=console, transient=True) as bar:
                 task = bar.add_task(description, total=total)
                 for item in items:
@@ -68,64 +37,22 @@ class StageContext:
 
         return wrap
 
-
-@dataclass(frozen=True)
-class StageSpec:
-    """A pipeline stage: its config section, code version, inputs and the function that runs it.
-
-    ``code_version`` is bumped whenever the stage's output for the same inputs changes, so that
-    ``graspflow run`` re-runs it (as DVC re-runs a stage whose command changed).
-    """
-
-    name: str
-    code_version: str
-    input_files: Callable[[GraspflowConfig], list[Path]]
-    run: Callable[[StageContext], StageOutput]
+    return factory
 
 
-def joint_angles_input(config: GraspflowConfig, source: str = "auto") -> Path:
-    """The joint_angles a posture stage reads: fit's (mocap) or ingest's (glove data, robot logs);
-    ``auto`` takes fit's when the config fits or a fit has been run."""
-    fit = artifact_path(config.stage_dir("fit"), "joint_angles")
-    if source == "fit" or (source == "auto" and (config.fit is not None or fit.is_file())):
-        return fit
-    return artifact_path(config.stage_dir("ingest"), "joint_angles")
+def reporter(quiet: bool, folders: dict[str, Path]) -> Callable[[Execution], None]:
+    """Print what a stage did: its summary and tables (unless quiet), then one status line."""
 
+    def report(execution: Execution) -> None:
+        if execution.ran and not quiet:
+            for line in execution.summary:
+                console.print(f"  {line}", markup=False)
+            for table, rows in execution.rows.items():
+                console.print(f"  wrote {folders[execution.stage] / table}.parquet ({rows} rows)", markup=False)
+        status = f"ran ({execution.reason})" if execution.ran else "up to date"
+        console.print(f"{execution.stage}: {status}", markup=False)
 
-def execute(spec: StageSpec, config: GraspflowConfig, *, force: bool, quiet: bool) -> tuple[bool, str]:
-    """Run one stage unless it is up to date. Returns (ran, reason)."""
-    stage_dir = config.stage_dir(spec.name)
-    config_sha = config.section_sha256(spec.name)
-    inputs = spec.input_files(config)
-    reason = (
-        "forced"
-        if force
-        else why_stale(stage_dir, code_version=spec.code_version, config_sha256=config_sha, input_files=inputs)
-    )
-    if reason is None:
-        return False, "up to date"
-    ensure_writable(stage_dir)
-    output = spec.run(StageContext(config, stage_dir, quiet))
-    provenance = Provenance(
-        stage=spec.name,
-        graspflow_version=graspflow.__version__,
-        code_version=spec.code_version,
-        config_sha256=config_sha,
-        inputs={str(p): sha256_file(p) for p in inputs},
-        outputs=tuple(output.tables),
-        seed=config.seed,
-    )
-    written = write_tables(stage_dir, output.tables, provenance)
-    for stem, figure in output.figures.items():
-        write_figure(figure, stage_dir / "figures" / f"{stem}.png")
-    for relative, text in output.files.items():
-        write_text(stage_dir / relative, text)
-    if not quiet:
-        for line in output.summary:
-            console.print(f"  {line}")
-        for name, path in written.items():
-            console.print(f"  wrote {path} ({len(output.tables[name].frame)} rows)")
-    return True, reason
+    return report
 
 
 def user_errors(command: Callable) -> Callable:
@@ -145,15 +72,11 @@ def user_errors(command: Callable) -> Callable:
     return wrapper
 
 
-def load(config_path: Path) -> GraspflowConfig:
-    return load_config(config_path)
-
-
-def single_stage_app(spec: StageSpec, help_text: str) -> typer.Typer:
+def single_stage_app(stage: Stage) -> typer.Typer:
     """The ``grasp-<stage> CONFIG`` command for one stage."""
-    app = typer.Typer(add_completion=False, help=help_text, rich_markup_mode=None)
+    app = typer.Typer(add_completion=False, help=stage.help, rich_markup_mode=None)
 
-    @app.command(help=help_text)
+    @app.command(help=stage.help)
     @user_errors
     def command(
         config: Annotated[Path, typer.Argument(help="YAML config file; the stage reads its own section.")],
@@ -165,12 +88,18 @@ def single_stage_app(spec: StageSpec, help_text: str) -> typer.Typer:
             ),
         ] = False,
     ) -> None:
+        from stages.registry import PIPELINE, load
+
         cfg = load(config)
-        if getattr(cfg, spec.name) is None:
-            raise GraspflowError(f"{config}: no '{spec.name}:' section, nothing for grasp-{spec.name} to do")
-        ran, reason = execute(spec, cfg, force=not if_stale, quiet=quiet)
-        if not quiet:
-            console.print(f"{spec.name}: {'ran' if ran else 'up to date'}" + (f" ({reason})" if ran else ""))
+        if getattr(cfg, stage.name) is None:
+            raise GraspflowError(f"{config}: no '{stage.name}:' section, nothing for grasp-{stage.name} to do")
+        PIPELINE.run(
+            cfg,
+            [stage.name],
+            force=not if_stale,
+            progress=progress_bars(quiet),
+            report=reporter(quiet, PIPELINE.folders(cfg)),
+        )
 
     return app
 
@@ -182,6 +111,7 @@ def not_built_app(stage: str, issue: str) -> typer.Typer:
     @app.command(help=f"The {stage} stage. Not built yet in this version (see the issue '{issue}').")
     @user_errors
     def command(config: Annotated[Path, typer.Argument(help="YAML config file.")]) -> None:
+        import graspflow
         from graspflow.errors import StageNotBuiltError
 
         raise StageNotBuiltError(
@@ -189,3 +119,13 @@ def not_built_app(stage: str, issue: str) -> typer.Typer:
         )
 
     return app
+
+
+def joint_angles_input(config, source: str = "auto"):
+    """The joint_angles a posture stage reads: fit's (mocap) or ingest's (glove data, robot logs);
+    ``auto`` takes fit's when the config has a fit section."""
+    from graspflow.pipeline.contract import TableInput
+
+    if source == "fit" or (source in ("auto", "joint_angles") and config.fit is not None):
+        return TableInput("fit", "joint_angles")
+    return TableInput("ingest", "joint_angles")

@@ -3,65 +3,72 @@
 from __future__ import annotations
 
 from graspflow.errors import ArtifactError
+from graspflow.fit.config import FitConfig
 from graspflow.fit.figures import angle_traces, residual_per_marker
-from graspflow.fit.run import fit_markers
-from graspflow.fit.static import fit_keypoints
+from graspflow.fit.run import FIT_TABLES, fit_markers
+from graspflow.fit.static import KEYPOINT_TABLES, fit_keypoints
 from graspflow.hand.mjcf import to_mjcf
-from graspflow.io.artifacts import artifact_path, read_table
-from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
+from graspflow.pipeline.contract import Outputs, Stage, StageContext, StageResult, TableInput
+from stages.common import single_stage_app
 
 TRACE_JOINTS = ["thumb_cmc_abd", "index_mcp_flex", "index_pip_flex", "middle_mcp_flex", "little_pip_flex"]
 
 
-def _inputs(config) -> list:
-    """The ingest tables this stage reads: trials, and markers and/or keypoints where ingest wrote them."""
-    folder = config.stage_dir("ingest")
-    names = ["trials", "markers"] + (["keypoints"] if config.fit.keypoints else [])
-    return [artifact_path(folder, n) for n in names if n == "trials" or artifact_path(folder, n).is_file()]
+def reads(config) -> list[TableInput]:
+    """trials, and whichever of markers and keypoints ingest wrote (at least one of them is needed)."""
+    optional = ["markers"] + (["keypoints"] if config.fit.keypoints else [])
+    return [TableInput("ingest", "trials")] + [TableInput("ingest", t, required=False) for t in optional]
 
 
-def run(ctx: StageContext) -> StageOutput:
-    paths = {p.stem: p for p in _inputs(ctx.config)}
-    if not paths["trials"].is_file():
-        raise ArtifactError(f"{paths['trials']}: no trials artifact", hint="run the ingest stage first")
-    if "markers" not in paths and "keypoints" not in paths:
+def run(ctx: StageContext) -> StageResult:
+    has = {t: ctx.has("ingest", t) for t in ("markers", "keypoints")}
+    if not has["markers"] and not (ctx.section.keypoints and has["keypoints"]):
         raise ArtifactError(
-            f"{paths['trials'].parent}: no markers or keypoints to fit",
+            f"{ctx.folders['ingest']}: no markers or keypoints to fit",
             hint="the fit stage needs marker or ContactPose sources in ingest",
         )
-    tables, summary, figures, files = {}, [], {}, {}
-    if "markers" in paths:
-        trials = read_table(paths["trials"])
+    tables, summary, files = {}, [], {}
+    if has["markers"]:
         result = fit_markers(
-            read_table(paths["markers"]), trials, ctx.config.fit, ctx.config.seed, progress=ctx.progress("fit trials")
+            ctx.read("ingest", "markers"),
+            ctx.read("ingest", "trials"),
+            ctx.section,
+            ctx.config.seed,
+            progress=ctx.progress("fit trials"),
         )
         tables.update(result.tables)
         summary += result.summary
-        figures["residual_per_marker"] = residual_per_marker(result.tables["residuals"].frame)
-        figures["angle_traces"] = angle_traces(result.tables["joint_angles"].frame, TRACE_JOINTS)
-        files.update(
-            {
-                f"models/{subject}.xml": to_mjcf(model, name=f"hand_{subject}")
-                for subject, model in result.models.items()
-            }
-        )
-    if "keypoints" in paths:
-        executor = ctx.config.fit.executor
-        result = fit_keypoints(read_table(paths["keypoints"]), workers=getattr(executor, "workers", 1))
+        files = {f"models/{subject}.xml": to_mjcf(m, name=f"hand_{subject}") for subject, m in result.models.items()}
+    if ctx.section.keypoints and has["keypoints"]:
+        executor = ctx.section.executor
+        result = fit_keypoints(ctx.read("ingest", "keypoints"), workers=getattr(executor, "workers", 1))
         tables.update(result.tables)
         summary += result.summary
-    return StageOutput(tables, summary, figures, files)
+    return StageResult(tables, summary, files)
 
 
-STAGE = StageSpec(name="fit", code_version="9", input_files=_inputs, run=run)
-
-HELP = (
-    "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "
-    "identify every trial's joint angles with an EKF; reads <run_dir>/ingest/markers.parquet and trials.parquet, "
-    "writes <run_dir>/fit/joint_angles, residuals, calibration; ContactPose keypoints are fitted to contactpose23 "
-    "(keypoint_angles, keypoint_residuals)."
+STAGE = Stage(
+    name="fit",
+    code_version="9",
+    section=FitConfig,
+    reads=reads,
+    writes=Outputs(
+        tables=FIT_TABLES + KEYPOINT_TABLES,
+        files=("models/*.xml",),
+    ),
+    run=run,
+    figures={
+        "residual_per_marker": lambda t: residual_per_marker(t["residuals"]) if "residuals" in t else None,
+        "angle_traces": lambda t: angle_traces(t["joint_angles"], TRACE_JOINTS) if "joint_angles" in t else None,
+    },
+    help=(
+        "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "
+        "identify every trial's joint angles with an EKF; reads <run_dir>/ingest/markers.parquet and trials.parquet, "
+        "writes <run_dir>/fit/joint_angles, residuals, calibration; ContactPose keypoints are fitted to contactpose23 "
+        "(keypoint_angles, keypoint_residuals)."
+    ),
 )
-app = single_stage_app(STAGE, HELP)
+app = single_stage_app(STAGE)
 
 
 def main() -> None:

@@ -2,28 +2,35 @@
 
 from __future__ import annotations
 
-from graspflow.ingest.build import ingest, ingest_input_files
-from stages.common import StageContext, StageOutput, StageSpec, single_stage_app
+from graspflow.ingest.build import INGEST_TABLES, ingest, source_files
+from graspflow.ingest.config import IngestConfig
+from graspflow.pipeline.contract import FileInput, Outputs, Stage, StageContext, StageResult
+from stages.common import single_stage_app
 
 
-def run(ctx: StageContext) -> StageOutput:
-    section = ctx.config.ingest
+def reads(config) -> list[FileInput]:
+    return [FileInput(path) for path in source_files(config.ingest)]
+
+
+def run(ctx: StageContext) -> StageResult:
+    section = ctx.section
     result = ingest(section, progress=ctx.progress("ingest sources", total=len(section.sources)))
-    return StageOutput(result.tables, result.summary)
+    return StageResult(result.tables, result.summary)
 
 
-STAGE = StageSpec(
+STAGE = Stage(
     name="ingest",
     code_version="1",
-    input_files=lambda config: ingest_input_files(config.ingest),
+    section=IngestConfig,
+    reads=reads,
+    writes=Outputs(tables=INGEST_TABLES),
     run=run,
+    help=(
+        "Read the recordings listed under 'ingest: sources:' (kinds c3d, qualisys_tsv, csv_markers, contactpose, "
+        "joint_angles, icub_grasp), validate them, cut them into trials and write <run_dir>/ingest/*.parquet."
+    ),
 )
-
-HELP = (
-    "Read the recordings listed under 'ingest: sources:' (kinds c3d, qualisys_tsv, csv_markers, contactpose, "
-    "joint_angles, icub_grasp), validate them, cut them into trials and write <run_dir>/ingest/*.parquet."
-)
-app = single_stage_app(STAGE, HELP)
+app = single_stage_app(STAGE)
 
 
 def main() -> None:

@@ -1,33 +1,29 @@
-"""graspflow lab: generate the virtual lab's recordings (the embedded default data)."""
+"""graspflow lab: generate the virtual lab's recordings (the embedded default data) with ground truth.
+
+The lab is a stage like the others, except that its folder is ``lab.out_dir`` (the recordings the
+ingest sources point at) instead of ``<run_dir>/lab``.
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from graspflow.config.loading import GraspflowConfig, load_config
-from graspflow.errors import GraspflowError
-from graspflow.lab.build import generate_lab, lab_is_current
-from stages.common import console
+from graspflow.lab.build import LAB_CODE_VERSION, LAB_FILES, LAB_TABLES, generate_lab
+from graspflow.lab.config import LabConfig
+from graspflow.pipeline.contract import Outputs, Stage, StageContext, StageResult
 
 
-def run_lab(config: GraspflowConfig, *, force: bool, quiet: bool) -> tuple[bool, str]:
-    """Generate the lab data of a loaded config unless it is current. Returns (ran, reason)."""
-    if config.lab is None:
-        raise GraspflowError(f"{config.source_file}: no 'lab:' section, nothing for graspflow lab to do")
-    reason = "forced" if force else lab_is_current(config.lab, config.seed)
-    if reason is None:
-        return False, "up to date"
-    generate_lab(config.lab, config.seed, log=(lambda _: None) if quiet else (lambda line: console.print(f"  {line}")))
-    return True, reason
+def run(ctx: StageContext) -> StageResult:
+    summary: list[str] = []
+    tables = generate_lab(ctx.section, ctx.config.seed, ctx.output_path, log=summary.append)
+    return StageResult(tables, summary)
 
 
-def ensure_lab_before_loading(config_path: Path, *, force: bool, quiet: bool) -> tuple[bool, str] | None:
-    """Generate the lab data a config's ingest sources point at, before the full config is validated.
-
-    The sources name files the lab writes; validating them first would fail on a fresh machine. So
-    only ``seed`` and ``lab`` are validated here. Returns None when the config has no lab section.
-    """
-    config = load_config(config_path, only=("seed", "lab"))
-    if config.lab is None:
-        return None
-    return run_lab(config, force=force, quiet=quiet)
+STAGE = Stage(
+    name="lab",
+    code_version=LAB_CODE_VERSION,
+    section=LabConfig,
+    reads=lambda config: [],
+    writes=Outputs(tables=LAB_TABLES, files=LAB_FILES),
+    run=run,
+    folder=lambda config: config.lab.out_dir,
+    help="Generate the virtual lab's recordings (C3D, ContactPose JSON, iCub text, ...) with ground truth.",
+)

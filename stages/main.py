@@ -11,9 +11,8 @@ from rich.table import Table as RichTable
 
 from graspflow.errors import GraspflowError
 from graspflow.io.artifacts import describe
-from stages.common import console, execute, load, user_errors
-from stages.lab import ensure_lab_before_loading, run_lab
-from stages.registry import BUILT, ORDER
+from stages.common import console, progress_bars, reporter, user_errors
+from stages.registry import PIPELINE, PLANNED, load
 
 app = typer.Typer(
     add_completion=False,
@@ -24,12 +23,18 @@ app = typer.Typer(
 
 
 def _check_stage_name(name: str | None, option: str) -> None:
-    if name is None:
+    if name is None or name in PIPELINE.stages:
         return
-    if name not in ORDER:
-        raise GraspflowError(f"{option} {name}: unknown stage (stages: {', '.join(ORDER)})")
-    if name not in BUILT:
+    if name in PLANNED:
         raise GraspflowError(f"{option} {name}: the {name} stage is not built yet in this version")
+    known = ", ".join([*PIPELINE.names, *PLANNED])
+    raise GraspflowError(f"{option} {name}: unknown stage (stages: {known})")
+
+
+def _run(cfg, plan: list[str], *, force: bool, quiet: bool) -> list:
+    return PIPELINE.run(
+        cfg, plan, force=force, progress=progress_bars(quiet), report=reporter(quiet, PIPELINE.folders(cfg))
+    )
 
 
 @app.command()
@@ -38,39 +43,39 @@ def run(
     config: Annotated[Path, typer.Argument(help="YAML config; each section present runs its stage.")],
     force: Annotated[bool, typer.Option("--force", help="Run every selected stage even if it is up to date.")] = False,
     only: Annotated[str | None, typer.Option("--only", help="Run just this stage.")] = None,
-    until: Annotated[str | None, typer.Option("--until", help="Run the stages up to and including this one.")] = None,
+    until: Annotated[
+        str | None, typer.Option("--until", help="Run this stage and every configured stage it reads from.")
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars or summaries.")] = False,
 ) -> None:
-    """Run the configured stages in order, skipping those whose config section and inputs are unchanged."""
+    """Run the configured stages in the order their inputs require, skipping those that are up to date."""
     _check_stage_name(only, "--only")
     _check_stage_name(until, "--until")
     if only and until:
         raise GraspflowError("--only and --until exclude each other")
-    lab = ensure_lab_before_loading(config, force=False, quiet=quiet)
-    if lab is not None:
-        console.print(f"lab: generated ({lab[1]})" if lab[0] else "lab: up to date")
-    cfg = load(config)
-    selected = [s for s in ORDER if s in BUILT and getattr(cfg, s, None) is not None]
-    if only:
-        selected = [s for s in selected if s == only]
-    if until:
-        selected = [s for s in selected if ORDER.index(s) <= ORDER.index(until)]
-    if not selected and lab is not None and not (only or until):
+    # The ingest sources name files the lab writes: generate them before the whole config is validated.
+    early = load(config, only=("run_dir", "seed", "lab"))
+    executions = []
+    if early.lab is not None and only in (None, "lab"):
+        executions += _run(early, ["lab"], force=force, quiet=quiet)
+    if only == "lab":
+        if early.lab is None:
+            raise GraspflowError(f"{config}: no stage to run (no section for lab)")
         return
-    if not selected:
+    cfg = load(config)
+    if only:
+        plan = [only] if getattr(cfg, only) is not None else []
+    elif until:
+        plan = PIPELINE.upstream_of(until, cfg) if getattr(cfg, until) is not None else []
+    else:
+        plan = PIPELINE.order(cfg)
+    plan = [name for name in plan if name != "lab"]
+    if not plan and executions:
+        return
+    if not plan:
         raise GraspflowError(f"{config}: no stage to run (no section for {only or until or 'any stage'})")
-    ran_any = False
-    for index, name in enumerate(selected):
-        try:
-            ran, reason = execute(BUILT[name], cfg, force=force, quiet=quiet)
-        except GraspflowError as exc:
-            skipped = selected[index + 1 :]
-            if skipped:
-                exc.message += f" [stage {name} failed; not run: {', '.join(skipped)}]"
-            raise
-        ran_any |= ran
-        console.print(f"{name}: ran ({reason})" if ran else f"{name}: up to date")
-    if not ran_any and not (lab and lab[0]):
+    executions += _run(cfg, plan, force=force, quiet=quiet)
+    if not any(e.ran for e in executions):
         console.print("nothing to do: every stage is up to date")
 
 
@@ -82,8 +87,10 @@ def lab(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines.")] = False,
 ) -> None:
     """Generate the virtual lab's recordings (C3D, ContactPose JSON, iCub text, ...) with ground truth."""
-    ran, reason = run_lab(load(config), force=force, quiet=quiet)
-    console.print(f"lab: generated ({reason})" if ran else "lab: up to date")
+    cfg = load(config, only=("run_dir", "seed", "lab"))
+    if cfg.lab is None:
+        raise GraspflowError(f"{config}: no 'lab:' section, nothing for graspflow lab to do")
+    _run(cfg, ["lab"], force=force, quiet=quiet)
 
 
 @app.command()

@@ -1,9 +1,23 @@
-"""The pipeline's stages in order. Stages of the design not built yet are named but have no spec."""
+"""The pipeline's stages. Adding a stage: one module that builds a ``Stage``, one entry here.
+
+The order of this tuple breaks ties only; the runner orders stages by their declared inputs.
+"""
 
 from __future__ import annotations
 
-from stages import decompose, fit, ingest, taxonomy
-from stages.common import StageSpec
+from pathlib import Path
 
-ORDER: tuple[str, ...] = ("ingest", "fit", "decompose", "taxonomy", "map", "simulate")
-BUILT: dict[str, StageSpec] = {spec.name: spec for spec in (ingest.STAGE, fit.STAGE, decompose.STAGE, taxonomy.STAGE)}
+from graspflow.config.loading import RootConfig, load_config, root_model
+from graspflow.pipeline.runner import Pipeline
+from stages import decompose, fit, ingest, lab, taxonomy
+
+STAGES = (lab.STAGE, ingest.STAGE, fit.STAGE, decompose.STAGE, taxonomy.STAGE)
+PLANNED = ("map", "simulate", "report")  # stages of the design not built yet
+
+PIPELINE = Pipeline(STAGES)
+Config = root_model({stage.name: stage.section for stage in STAGES})
+
+
+def load(path: str | Path, **options) -> RootConfig:
+    """Read and validate a config file against the registered stages' sections."""
+    return load_config(path, Config, **options)

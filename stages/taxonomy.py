@@ -2,61 +2,72 @@
 
 from __future__ import annotations
 
-from graspflow.errors import ArtifactError
-from graspflow.io.artifacts import artifact_path, read_table
-from graspflow.taxonomy.figures import delta_histograms, eigenspace_extremes, eigenspace_sizes
+from pathlib import Path
+
+from graspflow.errors import InputError
+from graspflow.io.artifacts import read_table
+from graspflow.pipeline.contract import FileInput, Input, Outputs, Stage, StageContext, StageResult, TableInput
+from graspflow.taxonomy.config import TaxonomyConfig
+from graspflow.taxonomy.figures import FIGURES
 from graspflow.taxonomy.references import load_references
-from graspflow.taxonomy.run import build_taxonomy
-from stages.common import StageContext, StageOutput, StageSpec, joint_angles_input, single_stage_app
+from graspflow.taxonomy.run import TAXONOMY_TABLES, build_taxonomy
+from stages.common import joint_angles_input, single_stage_app
 
 
-def _inputs(config) -> list:
-    return [joint_angles_input(config, config.taxonomy.source), artifact_path(config.stage_dir("ingest"), "trials")]
+def _truth_input(truth) -> Input:
+    """The lab stage's grasp-type table, or a table of the same columns from elsewhere."""
+    return TableInput("lab", "mocap/grasp_types") if truth == "lab" else FileInput(Path(truth))
 
 
-def _family_dimensions(truth: str) -> dict[str, int] | None:
-    if truth != "lab":
-        return None
-    from graspflow.lab.grasp_types import grasp_types
+def reads(config) -> list[Input]:
+    cfg = config.taxonomy
+    items: list[Input] = [joint_angles_input(config, cfg.source), TableInput("ingest", "trials")]
+    if cfg.truth != "none":
+        items.append(_truth_input(cfg.truth))
+    if Path(cfg.references).is_absolute():  # a reference file rather than a built-in set
+        items.append(FileInput(Path(cfg.references)))
+    return items
 
-    return {t.name: t.dimension for t in grasp_types()}
 
-
-def run(ctx: StageContext) -> StageOutput:
-    cfg = ctx.config.taxonomy
-    angles_path, trials_path = _inputs(ctx.config)
-    for path, stage in ((angles_path, angles_path.parent.name), (trials_path, "ingest")):
-        if not path.is_file():
-            raise ArtifactError(f"{path}: not found", hint=f"run the {stage} stage first")
-    base_dir = ctx.config.source_file.parent if ctx.config.source_file else None
-    references = load_references(cfg.references, base_dir)
+def run(ctx: StageContext) -> StageResult:
+    cfg = ctx.section
+    angles = joint_angles_input(ctx.config, cfg.source)
+    family_dimensions = None
+    if cfg.truth != "none":
+        families = read_table(ctx.input_path(_truth_input(cfg.truth)))
+        missing = [c for c in ("grasp_type", "dimension") if c not in families.columns]
+        if missing:
+            raise InputError(f"{cfg.truth}: the grasp-type table has no column {missing[0]!r}")
+        family_dimensions = dict(zip(families["grasp_type"], families["dimension"].astype(int), strict=True))
     result = build_taxonomy(
-        read_table(angles_path),
-        read_table(trials_path),
+        ctx.read(angles.stage, angles.table),
+        ctx.read("ingest", "trials"),
         cfg,
-        references,
+        load_references(cfg.references),
         seed=ctx.config.seed,
-        family_dimensions=_family_dimensions(cfg.truth),
+        family_dimensions=family_dimensions,
         progress=ctx.progress("taxonomy subjects"),
     )
     tables = {name: table for name, table in result.tables.items() if len(table.frame)}
-    figures = {
-        "delta_histograms": delta_histograms(result.subjects, cfg.pca_components),
-        "eigenspace_extremes": eigenspace_extremes(result.subjects),
-        "eigenspace_sizes": eigenspace_sizes(result.subjects),
-    }
-    return StageOutput(tables, result.summary, figures)
+    return StageResult(tables, result.summary)
 
 
-STAGE = StageSpec(name="taxonomy", code_version="7", input_files=_inputs, run=run)
-
-HELP = (
-    "Build a data-driven grasp taxonomy with Multiple Eigenspaces (seed 000, section 3): 20 postures per grasp "
-    "movement from <run_dir>/fit/joint_angles (or ingest's), eigenspaces per subject, each named after the nearest "
-    "Cutkosky (1989) reference posture; writes <run_dir>/taxonomy/eigenspaces, eigenspace_basis, assignments, "
-    "scores (k-means, GMM and PCA baselines) and figures."
+STAGE = Stage(
+    name="taxonomy",
+    code_version="8",
+    section=TaxonomyConfig,
+    reads=reads,
+    writes=Outputs(tables=TAXONOMY_TABLES),
+    run=run,
+    figures=FIGURES,
+    help=(
+        "Build a data-driven grasp taxonomy with Multiple Eigenspaces (seed 000, section 3): 20 postures per grasp "
+        "movement from <run_dir>/fit/joint_angles (or ingest's), eigenspaces per subject, each named after the "
+        "nearest Cutkosky (1989) reference posture; writes <run_dir>/taxonomy/eigenspaces, eigenspace_basis, "
+        "assignments, scores (k-means, GMM and PCA baselines) and figures."
+    ),
 )
-app = single_stage_app(STAGE, HELP)
+app = single_stage_app(STAGE)
 
 
 def main() -> None:

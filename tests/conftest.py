@@ -78,6 +78,15 @@ def write_qualisys_tsv(
     return path
 
 
+def make_lab(cfg, seed: int) -> dict:
+    """Run the lab stage for a ``LabConfig`` and return its commit record (outputs with their sha256)."""
+    from graspflow.io.commit import read_commit
+    from stages.registry import PIPELINE, Config
+
+    PIPELINE.run(Config(run_dir=cfg.out_dir.parent / "runs", seed=seed, lab=cfg), ["lab"])
+    return read_commit(cfg.out_dir)
+
+
 def write_yaml(path: Path, text: str) -> Path:
     path.write_text(text)
     return path

@@ -126,11 +126,11 @@ def test_killing_a_writer_mid_write_leaves_the_previous_artifact_readable(tmp_pa
     assert proc.stdout.readline().strip() == b"writing"
     # Kill while a temporary file is being written (it appears as soon as pyarrow opens it).
     deadline = time.monotonic() + 30
-    while not list(tmp_path.glob(".big.parquet.tmp-*")) and time.monotonic() < deadline:
+    while not list(tmp_path.glob(".staging-*/big.parquet")) and time.monotonic() < deadline:
         time.sleep(0.005)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert list(tmp_path.glob(".big.parquet.tmp-*")), "the writer was not caught mid-write"
+    assert list(tmp_path.glob(".staging-*/big.parquet")), "the writer was not caught mid-write"
     current = (tmp_path / "big.parquet").read_bytes()
     frame = read_table(tmp_path / "big.parquet")
     # Either the untouched original or one complete new version: never a torn file.

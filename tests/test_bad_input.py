@@ -191,7 +191,7 @@ def test_output_folder_not_writable(tmp_path, runner):
     result = runner.invoke(app, ["run", str(config)])
     assert result.exit_code == 2
     line = result.stderr.strip()
-    assert "\n" not in line and "output folder is not writable" in line and "occupied/run/ingest" in line
+    assert "\n" not in line and "output folder is not writable" in line and "occupied/run" in line
 
 
 def test_console_script_exit_code_and_no_traceback(tmp_path):

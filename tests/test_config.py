@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from graspflow.config.loading import load_config
 from graspflow.errors import ConfigError
+from stages.registry import load as load_config
 
 
 @pytest.fixture

@@ -78,7 +78,7 @@ def test_nmfsc_reaches_the_requested_sparseness_and_lowers_the_objective_monoton
     assert np.all(np.diff(model.objective_) <= 1e-9 * model.objective_[0])
     assert model.objective_[-1] < 0.3 * model.objective_[0]
     assert np.all(H >= 0) and np.all(model.components_ >= 0)
-    with pytest.raises(ValueError, match="non-negative"):
+    with pytest.raises(ValueError, match="Negative values"):
         SparseNMF(2).fit(-V)
 
 

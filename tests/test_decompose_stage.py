@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from graspflow.hand.joints import GABICCINI26, INNER_HAND_JOINTS
-from graspflow.io.artifacts import read_table
+from graspflow.io.artifacts import read_provenance, read_table
 from graspflow.lab.postures import closing_postures
 from stages.main import app
 from tests.conftest import write_yaml
@@ -80,10 +80,10 @@ def test_decompose_stage_writes_every_method_and_both_papers_tables(project, run
         assert (out / "figures" / f"{name}.png").stat().st_size > 5_000
 
 
-def test_per_subject_synergies(project, runner, tmp_path):
-    root, _ = project
+def _glove_config(root, tmp_path, decompose: str):
+    """Ingest the module's glove file alone into tmp_path/run, then decompose with the given section."""
     mapping = ", ".join(f"{j}: {j}" for j in GABICCINI26)
-    config = write_yaml(
+    return write_yaml(
         tmp_path / "c.yaml",
         f"""
 run_dir: {tmp_path}/run
@@ -92,10 +92,15 @@ ingest:
     - {{kind: joint_angles, name: glove, path: {root}/glove.csv, units: rad, columns: {{{mapping}}},
        time_column: time_s, subject_column: subject, trial_column: trial, label_column: grasp}}
 decompose:
-  methods: [pca, nmfsc]
-  components: 3
-  postures: {{per_subject: true, selection: all}}
+{decompose}
 """,
+    )
+
+
+def test_per_subject_synergies(project, runner, tmp_path):
+    root, _ = project
+    config = _glove_config(
+        root, tmp_path, "  methods: [pca, nmfsc]\n  components: 3\n  postures: {per_subject: true, selection: all}"
     )
     result = runner.invoke(app, ["run", str(config), "--quiet"])
     assert result.exit_code == 0, result.stderr
@@ -124,3 +129,45 @@ def test_temporal_subject_that_does_not_exist_is_one_line(project, runner, tmp_p
     assert "temporal: no joint angles of subject 'robot7'" in result.stderr.strip().splitlines()[-1]
     assert sorted(p.name for p in (root / "run" / "decompose").glob("*.parquet")) == before
     assert pd.read_parquet(root / "run" / "decompose" / "synergies.parquet").shape[0] > 0
+
+
+def test_temporal_synergies_of_glove_angles_without_a_tactile_table(project, runner, tmp_path):
+    """The tactile table is an optional input: a glove subject has none, and its 26 joints are used."""
+    root, _ = project
+    config = _glove_config(root, tmp_path, "  methods: []\n  temporal: {subject: S1, primitives: 3, clusters: 5}")
+    result = runner.invoke(app, ["run", str(config), "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    assert not (tmp_path / "run" / "ingest" / "tactile.parquet").exists()
+    out = tmp_path / "run" / "decompose"
+    rmse = read_table(out / "temporal_rmse.parquet")
+    assert list(dict.fromkeys(rmse.joint)) == list(GABICCINI26) and rmse.trial.nunique() == 120
+    primitives = read_table(out / "temporal_primitives.parquet")
+    assert len(primitives) == 3 and set(GABICCINI26) <= set(primitives.columns)
+    assert (out / "figures" / "temporal_policy_splines.png").stat().st_size > 5_000
+    inputs = read_provenance(out / "temporal_rmse.parquet")["inputs"]
+    assert not any(name.endswith("tactile.parquet") for name in inputs)
+
+
+def test_temporal_on_too_few_joints_is_one_line(tmp_path, runner):
+    frame = pd.DataFrame({"t": np.arange(40) / 10, "index_mcp_flex": np.linspace(0, 1, 40), "subj": "g"})
+    frame.to_csv(tmp_path / "glove.csv", index=False)
+    config = write_yaml(
+        tmp_path / "c.yaml",
+        f"""
+run_dir: {tmp_path}/run
+ingest:
+  sources:
+    - {{kind: joint_angles, path: {tmp_path}/glove.csv, units: rad, columns: {{index_mcp_flex: index_mcp_flex}},
+       time_column: t, subject_column: subj}}
+decompose:
+  methods: []
+  temporal: {{subject: g}}
+""",
+    )
+    result = runner.invoke(app, ["run", str(config)])
+    assert result.exit_code == 2
+    line = result.stderr.strip().splitlines()[-1]
+    assert line == (
+        "error: decompose: temporal: subject 'g' records 1 joint(s) in every frame; temporal synergies need at least 2"
+    )
+    assert not (tmp_path / "run" / "decompose").exists() or not any((tmp_path / "run" / "decompose").glob("*.parquet"))

@@ -8,6 +8,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from graspflow.errors import ConfigError
 from graspflow.fit.calibration import calibrate
+from graspflow.fit.config import CalibrationSettings
 from graspflow.fit.ekf import predict, smooth, update
 from graspflow.fit.evaluate import angle_errors_deg, rmse_deg
 from graspflow.hand.model import LENGTH_SEGMENTS, HandGeometry, HandModel, limits_tree
@@ -132,9 +133,8 @@ def test_calibration_recovers_a_known_hand(model):
         np.arange(16),
         np.arange(32),
         np.zeros(32),
+        settings=CalibrationSettings(soft_tissue=False, max_nfev=60),
         reference=np.arange(16, 20),
-        with_sta=False,
-        max_nfev=60,
     )
     assert cal.residual_rms_m < 0.0005
     # Bones with a marker beyond them are identifiable; a distal phalanx (no marker past its tip) is not.
@@ -276,13 +276,14 @@ def _model_recording(model, n_frames, rate_hz, seed=0):
 
 
 def test_ekf_and_ukf_track_a_known_movement():
-    from graspflow.fit.tracking import FilterSettings, fit_trial
+    from graspflow.fit.config import FilterConfig
+    from graspflow.fit.tracking import fit_trial
     from graspflow.fit.ukf import fit_trial_ukf
 
     layout, _ = load_layout("lab27")
     model = HandModel.create(layout)
     truth, points = _model_recording(model, 400, 480.0)
-    settings = FilterSettings(smoother=False)
+    settings = FilterConfig(smoother=False)
     ekf_fit = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), settings)
     ukf_fit = fit_trial_ukf(model, points, 480.0, np.arange(32), np.zeros(32), settings)
     for fit in (ekf_fit, ukf_fit):
@@ -294,7 +295,7 @@ def test_ekf_and_ukf_track_a_known_movement():
     def error(fit):
         return np.sqrt(np.mean(np.rad2deg(fit.q[40:, 8:] - truth[40:, 8:]) ** 2))
 
-    smoothing = FilterSettings(smoother=True)
+    smoothing = FilterConfig(smoother=True)
     ekf_smoothed = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), smoothing)
     ukf_smoothed = fit_trial_ukf(model, points, 480.0, np.arange(32), np.zeros(32), smoothing)
     # The RTS smoother uses the future too; the EKF's adjoint form and filterpy's unscented one agree.
@@ -303,13 +304,14 @@ def test_ekf_and_ukf_track_a_known_movement():
 
 
 def test_divergence_restarts_the_filter_from_a_static_fit():
-    from graspflow.fit.tracking import FilterSettings, fit_trial
+    from graspflow.fit.config import FilterConfig
+    from graspflow.fit.tracking import fit_trial
 
     layout, _ = load_layout("lab27")
     model = HandModel.create(layout)
     _, points = _model_recording(model, 300, 480.0, seed=4)
     points[150:] += np.array([0.3, 0.0, 0.0])  # the whole hand jumps 30 cm: a re-zeroed capture system
-    fit = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), FilterSettings(smoother=False, gate=25.0))
+    fit = fit_trial(model, points, 480.0, np.arange(32), np.zeros(32), FilterConfig(smoother=False, gate=25.0))
     assert fit.reinitialised_at and 150 <= fit.reinitialised_at[0] <= 165
     assert np.sqrt(np.nanmean(fit.residual_m[200:] ** 2)) < 0.001  # back on track after the restart
 

@@ -15,11 +15,12 @@ from graspflow.io.c3d import read_c3d
 from graspflow.io.contactpose import find_annotation_files, read_contactpose_annotation, read_contactpose_index
 from graspflow.io.icub import find_icub_files, read_icub_grasp
 from graspflow.lab.anatomy import forward_kinematics, sample_hand
-from graspflow.lab.build import generate_lab, lab_is_current
 from graspflow.lab.config import ContactPoseLab, CupsLab, ICubLab, LabConfig, MocapLab
 from graspflow.lab.contactpose import simulate_contactpose
 from graspflow.lab.skin import lab_marker_layout, marker_positions, sample_skin
 from stages.main import app
+from stages.registry import PIPELINE, Config
+from tests.conftest import make_lab
 
 N_OBJECTS = 10
 SMALL = dict(
@@ -34,7 +35,7 @@ SMALL = dict(
 def lab(tmp_path_factory):
     out = tmp_path_factory.mktemp("lab") / "data"
     cfg = LabConfig(out_dir=out, **SMALL)
-    manifest = generate_lab(cfg, seed=7)
+    manifest = make_lab(cfg, seed=7)
     return cfg, manifest
 
 
@@ -180,18 +181,23 @@ def test_cups_modalities_and_split(lab):
 
 def test_same_seed_same_files_other_seed_other_files(lab, tmp_path):
     cfg, manifest = lab
-    again = generate_lab(cfg.model_copy(update={"out_dir": tmp_path / "again"}), seed=7)
-    assert again["files"] == manifest["files"]
-    other = generate_lab(
+    again = make_lab(cfg.model_copy(update={"out_dir": tmp_path / "again"}), seed=7)
+    recordings = lambda record: {k: v for k, v in record["outputs"].items() if not k.endswith(".parquet")}  # noqa: E731
+    assert recordings(again) == recordings(manifest)  # tables record their folder in the config hash
+    for table in ("mocap/truth_angles", "icub/truth", "cups/multimodal"):
+        pd.testing.assert_frame_equal(
+            read_table(tmp_path / "again" / f"{table}.parquet"), read_table(cfg.out_dir / f"{table}.parquet")
+        )
+    other = make_lab(
         LabConfig(out_dir=tmp_path / "other", mocap=None, contactpose=None, icub=SMALL["icub"], cups=None), seed=8
     )
-    assert other["files"]["icub/cuboid_1.txt"] != manifest["files"]["icub/cuboid_1.txt"]
+    assert other["outputs"]["icub/cuboid_1.txt"] != manifest["outputs"]["icub/cuboid_1.txt"]
 
 
 def test_lab_staleness_and_cli(lab, tmp_path, runner):
     cfg, _ = lab
-    assert lab_is_current(cfg, 7) is None
-    assert lab_is_current(cfg, 8) == "the lab config changed"
+    assert PIPELINE.status("lab", Config(run_dir=tmp_path, seed=7, lab=cfg)) is None
+    assert PIPELINE.status("lab", Config(run_dir=tmp_path, seed=8, lab=cfg)) == "its config section changed"
     config = tmp_path / "lab.yaml"
     config.write_text(
         f"seed: 7\nlab:\n  out_dir: {cfg.out_dir}\n  mocap: {json.dumps(SMALL['mocap'].model_dump())}\n"
@@ -230,7 +236,7 @@ ingest:
 """)
     result = runner.invoke(app, ["run", str(config), "-q"])
     assert result.exit_code == 0, result.output
-    assert "lab: generated (no lab data yet)" in result.stderr and "ingest: ran" in result.stderr
+    assert "lab: ran (no artifacts yet)" in result.stderr and "ingest: ran" in result.stderr
     trials = read_table(tmp_path / "run" / "ingest" / "trials.parquet")
     c3d = trials[trials["kind"] == "c3d"]
     assert len(c3d) == 4 and (c3d["n_frames"].iloc[1:] == 5760).all() and c3d["label"].notna().all()

@@ -9,30 +9,28 @@ from sklearn.base import clone
 from sklearn.decomposition import PCA
 
 from graspflow.hand.joints import INNER_HAND_JOINTS
-from graspflow.taxonomy.eigenspaces import (
-    Eigenspace,
-    MultipleEigenspaces,
-    Thresholds,
-    best_candidates,
+from graspflow.postures import movement_postures, movement_window
+from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
+from graspflow.taxonomy.growing import grow, make_seeds, posture_blocks
+from graspflow.taxonomy.references import distances_to_segment, load_references
+from graspflow.taxonomy.selection import (
     best_memberships,
-    candidates_for,
-    covariance_sigma,
-    errors_to_all,
-    grow,
-    grow_once,
-    lower_dimension,
-    make_seeds,
     member_errors,
-    posture_blocks,
-    reconstruction_errors,
     reduce_datapoints,
-    refit,
     savings_matrix,
     select_eigenspaces,
     unify,
 )
-from graspflow.taxonomy.postures import movement_postures, movement_window
-from graspflow.taxonomy.references import distances_to_segment, load_references
+from graspflow.taxonomy.subspaces import (
+    Eigenspace,
+    Thresholds,
+    covariance_sigma,
+    errors_to_all,
+    lower_dimension,
+    reconstruction_errors,
+    refit,
+)
+from tests.taxonomy_reference import best_candidates, candidates_for, grow_once
 
 SIGMA = 0.1
 LIMITS = Thresholds(sigma=SIGMA, delta=2.0 * SIGMA, rho_upgrade=1.2 * SIGMA, rho_accept=1.0 * SIGMA, k3=1.1, k2=0.5)

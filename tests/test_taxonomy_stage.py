@@ -29,10 +29,16 @@ def lab_angles(tmp_path_factory) -> tuple:
     columns = ["subject", "trial", "time_s", "grasp_type", *GABICCINI26]
     path = root / "glove.csv"
     truth[columns].to_csv(path, index=False)
+    from graspflow.lab.grasp_types import grasp_types
+
+    families = pd.DataFrame([{"grasp_type": t.name, "dimension": t.dimension} for t in grasp_types()])
+    families.to_parquet(root / "grasp_types.parquet")  # the ground truth the lab stage would write
     return root, path
 
 
-def _config(root, glove, extra: str = "") -> str:
+def _config(root, glove, extra: str = "", truth: str | None = None) -> str:
+    """Ingest the glove file into ``root``/run and build its taxonomy, scored against ``truth``
+    (default: the lab families' table beside the glove file)."""
     from graspflow.hand.joints import GABICCINI26
 
     mapping = ", ".join(f"{j}: {j}" for j in GABICCINI26)
@@ -43,7 +49,7 @@ ingest:
     - {{kind: joint_angles, name: glove, path: {glove}, units: rad, columns: {{{mapping}}},
        time_column: time_s, subject_column: subject, trial_column: trial, label_column: grasp_type}}
 taxonomy:
-  truth: lab
+  truth: {truth or glove.parent / "grasp_types.parquet"}
 {extra}"""
 
 
@@ -82,7 +88,7 @@ def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
 
 def test_taxonomy_without_lab_truth_scores_labels_but_not_dimensions(lab_angles, runner, tmp_path):
     _, glove = lab_angles
-    text = _config(tmp_path, glove).replace("  truth: lab\n", "  truth: none\n  per_subject: false\n")
+    text = _config(tmp_path, glove, truth="none").replace("  truth: none\n", "  truth: none\n  per_subject: false\n")
     config = write_yaml(tmp_path / "c.yaml", text)
     result = runner.invoke(app, ["run", str(config), "--quiet"])
     assert result.exit_code == 0, result.stderr
@@ -104,7 +110,7 @@ def test_taxonomy_without_joint_angles_says_which_stage_to_run(tmp_path, runner)
 
 def test_unknown_reference_set_is_a_one_line_config_error(lab_angles, runner, tmp_path):
     _root, glove = lab_angles
-    text = _config(tmp_path, glove).replace("  truth: lab\n", "  truth: lab\n  references: cutkosky1998\n")
+    text = _config(tmp_path, glove, extra="  references: cutkosky1998")
     config = write_yaml(tmp_path / "c.yaml", text)
     result = runner.invoke(app, ["run", str(config)])
     assert result.exit_code == 2

@@ -1,36 +1,30 @@
-"""Load a YAML config into the validated root model, turning every problem into one line."""
+"""Load a YAML config into the validated root model, turning every problem into one line.
+
+The root model is assembled from the stage registry (:func:`root_model`): each stage contributes
+its section, so this module imports no stage's config.
+"""
 
 from __future__ import annotations
 
 import difflib
+import typing
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, create_model
 
 from graspflow.config.types import ResolvedPath, StrictModel
-from graspflow.decompose.config import DecomposeConfig
 from graspflow.errors import ConfigError
-from graspflow.fit.config import FitConfig
-from graspflow.ingest.config import SEGMENTATION_KINDS, SOURCE_KINDS, IngestConfig
 from graspflow.io.hashing import sha256_value
-from graspflow.lab.config import LabConfig
-from graspflow.taxonomy.config import TaxonomyConfig
-
-_UNION_TAGS = frozenset(SOURCE_KINDS) | frozenset(SEGMENTATION_KINDS) | {"joblib", "dask"}
 
 
-class GraspflowConfig(StrictModel):
-    """The root of a graspflow config file."""
+class RootConfig(StrictModel):
+    """What every config file has besides the stage sections."""
 
     run_dir: ResolvedPath | None = Field(None, description="default: runs/<config file stem>")
     seed: int = Field(0, ge=0, description="seed of every random generator in the run")
-    lab: LabConfig | None = Field(None, description="the virtual lab that generates the default data")
-    ingest: IngestConfig | None = None
-    fit: FitConfig | None = None
-    decompose: DecomposeConfig | None = None
-    taxonomy: TaxonomyConfig | None = None
 
     # Set by load_config, not by the YAML file.
     source_file: Path | None = Field(None, exclude=True)
@@ -41,12 +35,20 @@ class GraspflowConfig(StrictModel):
         dumped = None if value is None else value.model_dump(mode="json")
         return sha256_value({"section": section, "seed": self.seed, "value": dumped})
 
-    def stage_dir(self, stage: str) -> Path:
-        assert self.run_dir is not None
-        return self.run_dir / stage
+
+def root_model(sections: Mapping[str, type[StrictModel]]) -> type[RootConfig]:
+    """The root config model with one optional section per stage, in the given order."""
+    fields = {name: (model | None, None) for name, model in sections.items()}
+    return create_model("GraspflowConfig", __base__=RootConfig, **fields)
 
 
-def load_config(path: str | Path, *, cwd: Path | None = None, only: tuple[str, ...] | None = None) -> GraspflowConfig:
+def load_config(
+    path: str | Path,
+    model: type[RootConfig],
+    *,
+    cwd: Path | None = None,
+    only: tuple[str, ...] | None = None,
+) -> RootConfig:
     """Read and validate a config file; any problem raises :class:`ConfigError` with one line.
 
     ``only`` validates just those top-level keys (the others are ignored), e.g. ``("seed", "lab")``
@@ -73,24 +75,24 @@ def load_config(path: str | Path, *, cwd: Path | None = None, only: tuple[str, .
     if "source_file" in raw:
         raise ConfigError(f"{path}: source_file: unknown key 'source_file'")
     try:
-        config = GraspflowConfig.model_validate(raw, context={"base_dir": path.parent.resolve()})
+        config = model.model_validate(raw, context={"base_dir": path.parent.resolve()})
     except ValidationError as exc:
-        raise _one_line(path, exc) from None
+        raise _one_line(path, exc, model) from None
     run_dir = config.run_dir or ((cwd or Path.cwd()) / "runs" / path.stem)
     return config.model_copy(update={"run_dir": run_dir, "source_file": path.resolve()})
 
 
-def _one_line(path: Path, exc: ValidationError) -> ConfigError:
+def _one_line(path: Path, exc: ValidationError, model: type[RootConfig]) -> ConfigError:
     errors = exc.errors(include_url=False)
     # A misspelt key also makes the real key "missing": report the misspelling, it is the cause.
     errors.sort(key=lambda e: e["type"] != "extra_forbidden")
     first = errors[0]
-    loc = _format_loc(first["loc"])
+    loc = _format_loc(first["loc"], _union_tags(model))
     hint = None
     if first["type"] == "extra_forbidden":
         key = str(first["loc"][-1])
         message = f"unknown key '{key}'"
-        close = difflib.get_close_matches(key, sorted(_all_field_names(GraspflowConfig)), n=1, cutoff=0.6)
+        close = difflib.get_close_matches(key, sorted(_all_field_names(model)), n=1, cutoff=0.6)
         if close:
             hint = f"did you mean '{close[0]}'?"
     elif first["type"] == "missing":
@@ -105,12 +107,12 @@ def _one_line(path: Path, exc: ValidationError) -> ConfigError:
     return ConfigError(f"{path}: {where}{message}{more}", hint=hint)
 
 
-def _format_loc(loc: tuple[Any, ...]) -> str:
+def _format_loc(loc: tuple[Any, ...], union_tags: frozenset[str]) -> str:
     text = ""
     for i, item in enumerate(loc):
         if isinstance(item, int):
             text += f"[{item}]"
-        elif i > 0 and item in _UNION_TAGS:
+        elif i > 0 and item in union_tags:
             continue  # the discriminator tag pydantic inserts for a tagged union member
         else:
             text += ("." if text else "") + str(item)
@@ -135,9 +137,24 @@ def _all_field_names(model: type[StrictModel], seen: set[type] | None = None) ->
     return names
 
 
-def _models_in(annotation: Any) -> list[type[StrictModel]]:
-    import typing
+def _union_tags(model: type[StrictModel]) -> frozenset[str]:
+    """The ``kind`` values of every tagged-union member: pydantic puts them in error locations."""
+    tags: set[str] = set()
+    stack, seen = [model], set()
+    while stack:
+        item = stack.pop()
+        if item in seen:
+            continue
+        seen.add(item)
+        kind = item.model_fields.get("kind")
+        if kind is not None and typing.get_origin(kind.annotation) is typing.Literal:
+            tags.update(str(v) for v in typing.get_args(kind.annotation))
+        for info in item.model_fields.values():
+            stack.extend(_models_in(info.annotation))
+    return frozenset(tags)
 
+
+def _models_in(annotation: Any) -> list[type[StrictModel]]:
     found: list[type[StrictModel]] = []
     stack = [annotation]
     while stack:

@@ -18,9 +18,15 @@ against.
 
 from __future__ import annotations
 
+import warnings
+from numbers import Integral, Real
+from typing import ClassVar
+
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.utils._param_validation import Interval
+from sklearn.utils.validation import check_is_fitted, check_non_negative, validate_data
 
 _EPS = 1e-12
 
@@ -159,17 +165,24 @@ class SparseNMF(TransformerMixin, BaseEstimator):
         self.tol = tol
         self.random_state = random_state
 
-    def _check_targets(self) -> None:
-        for name in ("sparseness_components", "sparseness_encodings"):
-            value = getattr(self, name)
-            if value is not None and not 0.0 <= value < 1.0:
-                raise ValueError(f"{name} must be in [0, 1), got {value}")
+    _parameter_constraints: ClassVar[dict] = {
+        "n_components": [Interval(Integral, 1, None, closed="left")],
+        "sparseness_components": [Interval(Real, 0, 1, closed="left"), None],
+        "sparseness_encodings": [Interval(Real, 0, 1, closed="left"), None],
+        "max_iter": [Interval(Integral, 0, None, closed="left")],
+        "tol": [Interval(Real, 0, None, closed="left")],
+        "random_state": [Interval(Integral, 0, None, closed="left"), None],
+    }
 
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.positive_only = True
+        return tags
+
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit_transform(self, X, y=None):
         X = validate_data(self, X, dtype=np.float64)
-        if np.any(X < 0):
-            raise ValueError("SparseNMF needs non-negative data (shift or split it first)")
-        self._check_targets()
+        check_non_negative(X, "SparseNMF (shift or split the data first)")
         rng = np.random.default_rng(self.random_state)
         n, m = X.shape
         k = self.n_components
@@ -206,6 +219,19 @@ class SparseNMF(TransformerMixin, BaseEstimator):
             history.append(objective(H, XWt, WWt))
             if history[-2] - history[-1] < self.tol * max(history[-2], _EPS):
                 break
+        else:
+            if self.tol > 0 and self.max_iter > 0:  # tol = 0 asks for exactly max_iter iterations
+                warnings.warn(
+                    f"SparseNMF: the objective still improved by more than tol={self.tol} after max_iter="
+                    f"{self.max_iter} iterations",
+                    ConvergenceWarning,
+                    stacklevel=2,
+                )
+        if sh is None:
+            # Free encodings: return the least-squares ones for the final components (what transform gives),
+            # which the multiplicative updates only approach.
+            H = nonnegative_encodings(X, W)
+            history[-1] = objective(H, X @ W.T, W @ W.T)
         self.components_ = W
         self.objective_ = np.array(history)
         self.n_iter_ = len(history) - 1

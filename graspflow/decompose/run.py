@@ -19,10 +19,22 @@ from graspflow.decompose.synergies import (
 )
 from graspflow.decompose.temporal import merge_demonstrations, preprocess, rmse_by_primitives
 from graspflow.errors import InputError
-from graspflow.hand.joints import CONTACTPOSE23, INNER_HAND_JOINTS
+from graspflow.hand.joints import CONTACTPOSE23, INNER_HAND_JOINTS, all_known_joints
 from graspflow.hand.limits import limit_arrays
 from graspflow.io.artifacts import Column, Table
-from graspflow.taxonomy.postures import movement_postures
+from graspflow.postures import movement_postures
+
+DECOMPOSE_TABLES = (
+    "synergies",
+    "pca_variance",
+    "temporal_rmse",
+    "temporal_policy",
+    "temporal_milestones",
+    "temporal_primitives",
+    "temporal_modulation",
+    "multimodal_table1",
+    "multimodal_table2",
+)
 
 
 @dataclass
@@ -31,7 +43,6 @@ class DecomposeResult:
     summary: list[str] = field(default_factory=list)
     synergies: dict[str, Synergies] = field(default_factory=dict)
     joints: tuple[str, ...] = ()
-    temporal: dict = field(default_factory=dict)
 
 
 def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: DecomposeConfig, keypoints: bool):
@@ -153,19 +164,38 @@ def postural_synergies(angles: pd.DataFrame, trials: pd.DataFrame, cfg: Decompos
     return result
 
 
+def demonstration_joints(demos: pd.DataFrame) -> tuple[str, ...]:
+    """The joints the demonstrations record in every frame (iCub: its 9 encoders; a glove: its sensors)."""
+    known = set(all_known_joints())
+    return tuple(c for c in demos.columns if c in known and demos[c].notna().all())
+
+
 def temporal_synergies(
     angles: pd.DataFrame,
     tactile: pd.DataFrame | None,
     cfg: TemporalConfig,
-    joints: tuple[str, ...],
     seed: int,
     trials: pd.DataFrame | None = None,
 ) -> DecomposeResult:
     """Seed 002 per demonstration (RMSE by k) and merged per object (one preshaping policy each, as seed 002
-    merges its eight demonstrations of the cuboid) for the subject ``cfg.subject``."""
+    merges its eight demonstrations of the cuboid) for the subject ``cfg.subject``, on the joints it records."""
     demos = angles[angles["subject"] == cfg.subject]
     if demos.empty:
-        raise InputError(f"decompose: temporal: no joint angles of subject {cfg.subject!r}")
+        subjects = ", ".join(sorted(map(str, angles["subject"].unique()))) or "none"
+        raise InputError(
+            f"decompose: temporal: no joint angles of subject {cfg.subject!r} (subjects: {subjects})",
+            hint="set decompose.temporal.subject",
+        )
+    joints = demonstration_joints(demos)
+    if len(joints) < 2:
+        raise InputError(
+            f"decompose: temporal: subject {cfg.subject!r} records {len(joints)} joint(s) in every frame; "
+            "temporal synergies need at least 2"
+        )
+    if cfg.primitives > len(joints):
+        raise InputError(
+            f"decompose: temporal: primitives {cfg.primitives} exceeds the {len(joints)} joints of {cfg.subject!r}"
+        )
     result = DecomposeResult(joints=joints)
     matrices, objects, rmse_rows = [], [], []
     object_of = {}
@@ -210,7 +240,7 @@ def temporal_synergies(
         + " primitives (seed 002: 11.6 % with 2, 9.5 % with 3)"
     )
     t = np.linspace(0.0, 1.0, cfg.policy_samples)
-    policies, milestone_frames, eigen_frames, figure_data = [], [], [], None
+    policies, milestone_frames, eigen_frames, modulation_frames = [], [], [], []
     for name in sorted(set(objects)):
         chosen = [M for M, o in zip(matrices, objects, strict=True) if o == name]
         policy, samples, owner = merge_demonstrations(chosen, cfg.primitives, joints, cfg.clusters, seed)
@@ -233,8 +263,11 @@ def temporal_synergies(
         eigen.insert(0, "primitive", np.arange(1, len(policy.significance) + 1))
         eigen.insert(0, "object", name)
         eigen_frames.append(eigen)
-        if figure_data is None or len(chosen) > len(figure_data["matrices"]):
-            figure_data = {"samples": samples, "owner": owner, "policy": policy, "matrices": chosen, "object": name}
+        modulation = pd.DataFrame(samples[:, 1:], columns=[f"v{i + 1}" for i in range(k)])
+        modulation.insert(0, "t", samples[:, 0])
+        modulation.insert(0, "demonstration", owner.astype(np.int64))
+        modulation.insert(0, "object", name)
+        modulation_frames.append(modulation)
     policy_frame = pd.concat(policies, ignore_index=True)
     milestones = pd.concat(milestone_frames, ignore_index=True)
     eigen = pd.concat(eigen_frames, ignore_index=True)
@@ -263,9 +296,16 @@ def temporal_synergies(
                 },
             ),
             "temporal_primitives": Table(eigen, {"significance": Column("deg", "singular value of the primitive")}),
+            "temporal_modulation": Table(
+                pd.concat(modulation_frames, ignore_index=True),
+                {
+                    "demonstration": Column("", "index of the demonstration among the object's, in trial order"),
+                    "t": Column("", "normalised time of the sample"),
+                    **{f"v{i + 1}": Column("", f"temporal modulation of primitive {i + 1}") for i in range(k)},
+                },
+            ),
         }
     )
-    result.temporal = {"rmse": rmse, **figure_data}
     return result
 
 

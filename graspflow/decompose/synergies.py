@@ -105,7 +105,9 @@ def nmf_synergies(X: np.ndarray, k: int, lower: np.ndarray, seed: int = 0, spars
         model = NMF(n_components=min(k, *V.shape), init="nndsvda", max_iter=2000, random_state=seed)
         method = "nmf"
     else:
-        model = SparseNMF(min(k, *V.shape), sparseness_components=sparse, sparseness_encodings=None, max_iter=500)
+        model = SparseNMF(
+            min(k, *V.shape), sparseness_components=sparse, sparseness_encodings=None, max_iter=500, random_state=seed
+        )
         method = "nmfsc"
     H = model.fit_transform(V)
     W = model.components_

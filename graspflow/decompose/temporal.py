@@ -49,6 +49,17 @@ def rmse_by_primitives(J: np.ndarray) -> np.ndarray:
     return out
 
 
+def milestone_splines(milestones_t: np.ndarray, milestones_v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """v(t) (len(t), k): one cubic spline per primitive through its (K, k) milestones."""
+    t = np.asarray(t, dtype=float)
+    columns = []
+    for i in range(milestones_v.shape[1]):
+        knots = milestones_t[:, i]
+        # Before the first and after the last milestone the policy holds (no extrapolation).
+        columns.append(CubicSpline(knots, milestones_v[:, i])(np.clip(t, knots[0], knots[-1])))
+    return np.column_stack(columns)
+
+
 @dataclass(frozen=True)
 class PreshapePolicy:
     """Joint trajectories from k primitives: J(t) = U_k S_k v(t)^T, with v(t) the milestone splines."""
@@ -61,13 +72,7 @@ class PreshapePolicy:
 
     def modulation(self, t: np.ndarray) -> np.ndarray:
         """v(t) (len(t), k): one cubic spline per primitive through its milestones."""
-        t = np.asarray(t, dtype=float)
-        columns = []
-        for i in range(self.milestones_v.shape[1]):
-            knots = self.milestones_t[:, i]
-            # Before the first and after the last milestone the policy holds (no extrapolation).
-            columns.append(CubicSpline(knots, self.milestones_v[:, i])(np.clip(t, knots[0], knots[-1])))
-        return np.column_stack(columns)
+        return milestone_splines(self.milestones_t, self.milestones_v, t)
 
     def trajectory(self, t: np.ndarray) -> np.ndarray:
         """Joint values (len(t), N) at normalised times t."""

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.sparse import coo_matrix
 
+from graspflow.fit.config import CalibrationSettings
 from graspflow.fit.ik import initial_posture, kabsch
 from graspflow.hand import kinematics as kin
 from graspflow.hand.model import HandGeometry, HandModel, limits_tree
@@ -68,22 +69,22 @@ def calibrate(
     free: np.ndarray,
     rest: np.ndarray,
     *,
+    settings: CalibrationSettings,
     reference: np.ndarray | None = None,
-    reference_sd: float = np.deg2rad(1.5),
     subject: str = "",
-    with_sta: bool = True,
-    marker_sd: float = 0.001,
-    offset_prior_m: tuple[float, float, float] = (0.005, 0.0015, 0.0015),
-    length_prior: float = 0.15,
-    sta_prior_m: float = 0.006,
-    max_nfev: int = 60,
 ) -> Calibration:
     """Calibrate ``model`` on ``positions[frames]`` (n_frames, n_points, 3); ``free`` joints per frame.
 
     ``reference`` frames show the zero posture (the flat hand of the protocol): their joint angles are
-    held at zero within ``reference_sd``. They pin each joint's zero, which a single marker on a
+    held at zero within ``settings.reference_sd_deg``. They pin each joint's zero, which a single marker on a
     segment cannot (its offset could rotate with a constant angle error).
     """
+    with_sta = settings.soft_tissue
+    marker_sd = settings.marker_sd_mm / 1000.0
+    offset_prior_m = tuple(v / 1000.0 for v in settings.offset_prior_mm)
+    length_prior, max_nfev = settings.length_prior, settings.max_nfev
+    sta_prior_m = settings.soft_tissue_prior_mm / 1000.0
+    reference_sd = np.deg2rad(settings.reference_sd_deg)
     reference = np.array([], dtype=int) if reference is None else np.asarray(reference)
     frames = np.concatenate([frames, reference])
     data = positions[frames]

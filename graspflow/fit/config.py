@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import Field, PositiveFloat, PositiveInt
 
 from graspflow.config.types import StrictModel
 
 
 class CalibrationSettings(StrictModel):
+    """Per-subject calibration by robust least squares, used by the calibration as they are."""
+
     frames: int = Field(60, ge=5, description="calibration frames per subject, spread over the range of motion")
     soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
     max_nfev: PositiveInt = 150
@@ -17,9 +20,14 @@ class CalibrationSettings(StrictModel):
         (5.0, 1.5, 1.5), description="prior sd of marker offsets along / across / above the bone"
     )
     length_prior: PositiveFloat = Field(0.15, description="prior sd of bone lengths, fraction of nominal")
+    marker_sd_mm: PositiveFloat = Field(1.0, description="marker noise the calibration's least squares assume")
+    soft_tissue_prior_mm: PositiveFloat = Field(6.0, description="prior sd of the soft-tissue coefficients")
+    reference_sd_deg: PositiveFloat = Field(1.5, description="how close to zero the reference frames' angles are")
 
 
 class FilterConfig(StrictModel):
+    """The EKF's noise model and options, used by the filter as they are (SI units inside the filter)."""
+
     method: Literal["ekf", "ukf"] = Field("ekf", description="ukf: filterpy's UnscentedKalmanFilter, ~100x slower")
     marker_sd_mm: PositiveFloat = 1.5
     accel_sd_joint: PositiveFloat = Field(100.0, description="rad/s^2")
@@ -28,6 +36,20 @@ class FilterConfig(StrictModel):
     gate: PositiveFloat = Field(25.0, description="normalised innovation squared that counts as divergence")
     min_root_markers: int = Field(3, ge=0, description="fewer rigid palm/forearm markers: frame flagged")
     smoother: bool = Field(True, description="Rauch-Tung-Striebel smoother after the filter (off: filter only)")
+    initial_angle_sd: PositiveFloat = Field(0.05, description="rad, of the state at a (re)start")
+    initial_velocity_sd: PositiveFloat = Field(1.0, description="rad/s (m/s for the palm), at a (re)start")
+
+    @property
+    def marker_sd_m(self) -> float:
+        return self.marker_sd_mm / 1000.0
+
+    def accel_variance(self, free: np.ndarray) -> np.ndarray:
+        """White-acceleration variance per free state coordinate: palm position, orientation, joints."""
+        sd = [
+            self.accel_sd_position if j < 3 else self.accel_sd_orientation if j < 6 else self.accel_sd_joint
+            for j in free
+        ]
+        return np.array(sd) ** 2
 
 
 class JoblibExecutor(StrictModel):

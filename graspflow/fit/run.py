@@ -15,13 +15,16 @@ import pandas as pd
 from graspflow.errors import ConfigError, InputError
 from graspflow.fit.calibration import Calibration, calibrate, select_calibration_frames
 from graspflow.fit.config import DaskExecutor, FitConfig
-from graspflow.fit.tracking import FilterSettings, TrialFit, fit_trial
+from graspflow.fit.tracking import TrialFit, fit_trial
 from graspflow.hand.joints import GABICCINI26
 from graspflow.hand.model import TREE, HandModel, PointLayout, tree_index
 from graspflow.io.artifacts import Column, Table
 from graspflow.io.layouts import load_layout
 
 IDENTITY = ["subject", "session", "trial"]
+
+
+FIT_TABLES = ("joint_angles", "residuals", "calibration")
 
 
 @dataclass
@@ -49,20 +52,6 @@ def _free_joints(root: str) -> tuple[np.ndarray, np.ndarray]:
     locked = {"wrist_flex", "wrist_dev"} if root == "palm" else set()
     free = np.array([k for k, name in enumerate(TREE) if name not in locked])
     return free, np.zeros(len(TREE))
-
-
-def _settings(config: FitConfig) -> FilterSettings:
-    f = config.filter
-    return FilterSettings(
-        marker_sd_m=f.marker_sd_mm / 1000.0,
-        accel_sd_joint=f.accel_sd_joint,
-        accel_sd_position=f.accel_sd_position,
-        accel_sd_orientation=f.accel_sd_orientation,
-        gate=f.gate,
-        min_root_markers=f.min_root_markers,
-        smoother=f.smoother,
-        method=f.method,
-    )
 
 
 def _positions(markers: pd.DataFrame, names: list[str]) -> np.ndarray:
@@ -105,7 +94,7 @@ def fit_markers(
     layout, root = _layout_for(config, marker_names)
     free, q_locked = _free_joints(root)
     rest = q_locked.copy()
-    settings = _settings(config)
+    settings = config.filter
     trial_rows = trials.set_index(IDENTITY).sort_index()
     rng = np.random.default_rng(seed)
     calibrations: dict[str, Calibration] = {}
@@ -133,12 +122,9 @@ def fit_markers(
             frames,
             free,
             rest,
+            settings=config.calibration,
             reference=reference,
             subject=str(subject),
-            with_sta=config.calibration.soft_tissue,
-            offset_prior_m=tuple(v / 1000.0 for v in config.calibration.offset_prior_mm),
-            length_prior=config.calibration.length_prior,
-            max_nfev=config.calibration.max_nfev,
         )
         calibrations[subject] = calibration
         model = calibration.apply(base)
@@ -232,5 +218,11 @@ def _tables(layout, keys, fits, calibrations) -> dict[str, Table]:
     return {
         "joint_angles": Table(angles, angle_columns),
         "residuals": Table(residuals, residual_columns),
-        "calibration": Table(calibration, {"value": Column("see unit", "calibrated parameter")}),
+        "calibration": Table(
+            calibration,
+            {
+                "value": Column("SI", "calibrated parameter; its SI unit is in the row's unit column"),
+                "unit": Column("", "SI unit of value: m, or m/rad^k for soft-tissue coefficient k"),
+            },
+        ),
     }

@@ -16,11 +16,14 @@ import numpy as np
 import pandas as pd
 
 from graspflow.fit.calibration import calibrate
+from graspflow.fit.config import CalibrationSettings
 from graspflow.fit.ik import initial_posture
 from graspflow.hand.joints import CONTACTPOSE23, OPENPOSE21
 from graspflow.hand.keypoints import keypoint_layout
 from graspflow.hand.model import CONTACTPOSE23_LOCKED, TREE, HandGeometry, HandModel, tree_index
 from graspflow.io.artifacts import Column, Table
+
+KEYPOINT_TABLES = ("keypoint_angles", "keypoint_residuals")
 
 
 @dataclass
@@ -53,10 +56,9 @@ def _calibrate_participant(points: np.ndarray, frames: int, max_nfev: int) -> tu
         chosen,
         _ALL_FREE,
         np.zeros(len(TREE)),
-        with_sta=False,
-        marker_sd=0.003,
-        offset_prior_m=(0.005, 0.0002, 0.0002),
-        max_nfev=max_nfev,
+        settings=CalibrationSettings(
+            frames=frames, soft_tissue=False, max_nfev=max_nfev, marker_sd_mm=3.0, offset_prior_mm=(5.0, 0.2, 0.2)
+        ),
     )
     model = calibration.apply(start)
     return model, np.array([initial_posture(model, p, _ALL_FREE, np.zeros(len(TREE)))[0] for p in points])

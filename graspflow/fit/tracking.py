@@ -9,32 +9,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspflow.fit import ekf
+from graspflow.fit.config import FilterConfig
 from graspflow.fit.ik import initial_posture
 from graspflow.hand.model import HandModel, limits_tree
-
-
-@dataclass(frozen=True)
-class FilterSettings:
-    """Noise model of the filter (SI units: metres, radians, seconds)."""
-
-    marker_sd_m: float = 0.0015
-    accel_sd_joint: float = 100.0  # rad/s^2, white acceleration of the joint angles
-    accel_sd_position: float = 10.0  # m/s^2, of the palm position
-    accel_sd_orientation: float = 200.0  # rad/s^2, of the palm orientation
-    initial_angle_sd: float = 0.05
-    initial_velocity_sd: float = 1.0
-    gate: float = 25.0  # normalised innovation squared per coordinate that counts as divergence
-    min_root_markers: int = 3
-    smoother: bool = True
-    method: str = "ekf"
-
-    def accel_variance(self, free: np.ndarray) -> np.ndarray:
-        """White-acceleration variance per free state coordinate: palm position, orientation, joints."""
-        sd = [
-            self.accel_sd_position if j < 3 else self.accel_sd_orientation if j < 6 else self.accel_sd_joint
-            for j in free
-        ]
-        return np.array(sd) ** 2
 
 
 @dataclass
@@ -55,7 +32,7 @@ def fit_trial(
     rate_hz: float,
     free: np.ndarray,
     q_locked: np.ndarray,
-    settings: FilterSettings,
+    settings: FilterConfig,
 ) -> TrialFit:
     """Run the EKF (and smoother) over one trial of marker positions (T, n_points, 3)."""
     arrays = model.arrays()

@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
+from graspflow.fit.config import FilterConfig
 from graspflow.fit.ekf import project_to_limits
-from graspflow.fit.tracking import FilterSettings, TrialFit, _initial_state
+from graspflow.fit.tracking import TrialFit, _initial_state
 from graspflow.hand import kinematics as kin
 from graspflow.hand.model import HandModel, limits_tree
 
@@ -23,7 +24,7 @@ def fit_trial_ukf(
     rate_hz: float,
     free: np.ndarray,
     q_locked: np.ndarray,
-    settings: FilterSettings,
+    settings: FilterConfig,
 ) -> TrialFit:
     parent, kind, axis, fixed, seg, offset, sta_joint, sta, _ = model.arrays()
     T, n_points, _ = positions.shape

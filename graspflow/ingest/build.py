@@ -12,7 +12,6 @@ Tables (all identity columns first, then wide value columns, SI units):
 from __future__ import annotations
 
 import difflib
-from collections import defaultdict
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,7 +31,8 @@ from graspflow.ingest.config import (
     QualisysTSVSource,
 )
 from graspflow.ingest.segmentation import Segment, segment
-from graspflow.io.artifacts import Column, Table
+from graspflow.ingest.tables import Block, Collector, assemble
+from graspflow.io.artifacts import Table
 from graspflow.io.c3d import read_c3d
 from graspflow.io.contactpose import (
     find_annotation_files,
@@ -40,33 +40,14 @@ from graspflow.io.contactpose import (
     read_contactpose_index,
 )
 from graspflow.io.csv_markers import read_marker_csv
-from graspflow.io.hashing import sha256_file
 from graspflow.io.icub import find_icub_files, read_icub_grasp
 from graspflow.io.joint_tables import read_angle_table, read_mat_array
 from graspflow.io.markers import MarkerRecording, check_markers, check_time_stamps
 from graspflow.io.qualisys import read_qualisys_tsv
 
 IDENTITY = ("subject", "session", "trial")
+INGEST_TABLES = ("markers", "keypoints", "joint_angles", "tactile", "trials")
 AXES = ("x", "y", "z")
-
-TRIAL_COLUMNS: dict[str, Column] = {
-    "subject": Column("", "subject id"),
-    "session": Column("", "recording session"),
-    "trial": Column("", "trial number, unique within subject and session"),
-    "source": Column("", "name of the config source the trial came from"),
-    "kind": Column("", "reader used (ingest source kind)"),
-    "object": Column("", "grasped object"),
-    "intent": Column("", "task intent (e.g. use, handoff)"),
-    "label": Column("", "grasp label if known"),
-    "hand": Column("", "hands recorded: left, right or left+right"),
-    "repetition": Column("", "repetition number in the source (iCub file name); -1 if none"),
-    "start_s": Column("s", "trial start on the recording clock"),
-    "end_s": Column("s", "trial end on the recording clock"),
-    "n_frames": Column("", "frames in the trial"),
-    "rate_hz": Column("Hz", "sampling rate; NaN if the source does not state one"),
-    "source_file": Column("", "file the trial was read from"),
-    "source_sha256": Column("", "sha256 of that file"),
-}
 
 
 @dataclass
@@ -78,59 +59,9 @@ class IngestResult:
     summary: list[str] = field(default_factory=list)
 
 
-@dataclass
-class _Block:
-    """Rows of one trial for a per-frame table, before the wide table is built."""
-
-    ids: tuple[str, int, int]
-    time_s: np.ndarray
-    values: dict[str, np.ndarray]
-    extra: dict[str, object] = field(default_factory=dict)
-
-
-class _Collector:
-    def __init__(self) -> None:
-        self.blocks: dict[str, list[_Block]] = defaultdict(list)
-        self.trials: list[dict[str, object]] = []
-        self.inputs: dict[str, str] = {}
-        self._next_trial: dict[tuple[str, int], int] = defaultdict(int)
-
-    def new_trial(self, subject: str, session: int) -> int:
-        self._next_trial[(subject, session)] += 1
-        return self._next_trial[(subject, session)]
-
-    def file_hash(self, path: Path) -> str:
-        key = str(path)
-        if key not in self.inputs:
-            self.inputs[key] = sha256_file(path)
-        return self.inputs[key]
-
-    def add_trial(self, source, kind, path, subject, session, trial, **facts) -> None:
-        row = {
-            "subject": subject,
-            "session": session,
-            "trial": trial,
-            "source": source,
-            "kind": kind,
-            "object": None,
-            "intent": None,
-            "label": None,
-            "hand": None,
-            "repetition": -1,
-            "start_s": np.nan,
-            "end_s": np.nan,
-            "n_frames": 0,
-            "rate_hz": np.nan,
-            "source_file": str(path),
-            "source_sha256": self.file_hash(path),
-        }
-        row.update({k: v for k, v in facts.items() if v is not None})
-        self.trials.append(row)
-
-
 def ingest(config: IngestConfig, progress: Callable[[Iterator], Iterator] | None = None) -> IngestResult:
     """Read all sources of an ``ingest:`` section and build its tables (nothing is written here)."""
-    collector = _Collector()
+    collector = Collector()
     summary: list[str] = []
     sources = list(config.sources)
     iterator = progress(iter(sources)) if progress else iter(sources)
@@ -146,7 +77,7 @@ def ingest(config: IngestConfig, progress: Callable[[Iterator], Iterator] | None
             summary.append(_ingest_icub(source, name, collector))
         else:  # pragma: no cover - the config union and this dispatch are kept in step
             raise TypeError(f"no reader for {source!r}")
-    tables = _assemble(collector)
+    tables = assemble(collector)
     return IngestResult(tables, collector.inputs, summary)
 
 
@@ -171,7 +102,7 @@ def _read_markers(source) -> tuple[MarkerRecording, str]:
     return recording, source.units
 
 
-def _ingest_markers(source, name: str, out: _Collector) -> str:
+def _ingest_markers(source, name: str, out: Collector) -> str:
     if not source.path.is_file():
         raise InputError(f"{source.path}: expected a file, got a folder")
     recording, units = _read_markers(source)
@@ -188,7 +119,7 @@ def _ingest_markers(source, name: str, out: _Collector) -> str:
             for m, label in enumerate(recording.labels)
             for a, axis in enumerate(AXES)
         }
-        out.blocks["markers"].append(_Block((subject, source.session, trial), recording.time_s[frames], values))
+        out.blocks["markers"].append(Block((subject, source.session, trial), recording.time_s[frames], values))
         out.add_trial(
             name,
             source.kind,
@@ -212,7 +143,7 @@ def _ingest_markers(source, name: str, out: _Collector) -> str:
 
 
 # --- ContactPose ----------------------------------------------------------------------------------
-def _ingest_contactpose(source: ContactPoseSource, name: str, out: _Collector) -> str:
+def _ingest_contactpose(source: ContactPoseSource, name: str, out: Collector) -> str:
     if source.subject is not None:
         raise InputError(f"{source.path}: ContactPose sources take the subject from each grasp; remove 'subject'")
     grasps = {}
@@ -248,7 +179,7 @@ def _ingest_contactpose(source: ContactPoseSource, name: str, out: _Collector) -
                 for a, axis in enumerate(AXES)
             }
             extra = {"hand": hand.side, "moving": np.nan if hand.moving is None else float(hand.moving)}
-            out.blocks["keypoints"].append(_Block((subject, source.session, trial), np.array([np.nan]), values, extra))
+            out.blocks["keypoints"].append(Block((subject, source.session, trial), np.array([np.nan]), values, extra))
             n_hands += 1
         out.add_trial(
             name,
@@ -279,7 +210,7 @@ def _check_joint_names(names: list[str], path: Path) -> None:
             )
 
 
-def _ingest_joint_angles(source: JointAnglesSource, name: str, out: _Collector) -> str:
+def _ingest_joint_angles(source: JointAnglesSource, name: str, out: Collector) -> str:
     path = source.path
     to_rad = np.pi / 180.0 if source.units == "deg" else 1.0
     if path.suffix.lower() == ".mat":
@@ -342,7 +273,7 @@ def _ingest_joint_angles(source: JointAnglesSource, name: str, out: _Collector) 
             check_time_stamps(time[rows], path)
         trial = out.new_trial(subject, source.session)
         values = {joint: angles[rows, j] for j, joint in enumerate(joints)}
-        out.blocks["joint_angles"].append(_Block((subject, source.session, trial), time[rows], values))
+        out.blocks["joint_angles"].append(Block((subject, source.session, trial), time[rows], values))
         first = frame.iloc[rows[0]]
 
         def pick(column, fallback, first=first):
@@ -390,7 +321,7 @@ def _angle_trials(source: JointAnglesSource, frame: pd.DataFrame, time: np.ndarr
 
 
 # --- iCub Grasp Dataset ---------------------------------------------------------------------------
-def _ingest_icub(source: ICubGraspSource, name: str, out: _Collector) -> str:
+def _ingest_icub(source: ICubGraspSource, name: str, out: Collector) -> str:
     files = find_icub_files(source.path)
     subject = source.subject or "icub"
     rate = source.rate_hz or np.nan
@@ -405,7 +336,7 @@ def _ingest_icub(source: ICubGraspSource, name: str, out: _Collector) -> str:
         time = np.arange(n) / rate if np.isfinite(rate) else np.full(n, np.nan)
         ids = (subject, source.session, trial)
         angles = np.deg2rad(grasp.encoders_deg)
-        out.blocks["joint_angles"].append(_Block(ids, time, {j: angles[:, k] for k, j in enumerate(ICUB9)}))
+        out.blocks["joint_angles"].append(Block(ids, time, {j: angles[:, k] for k, j in enumerate(ICUB9)}))
         tactile = {f"{finger}_contact": grasp.fingertip_contact[:, f] for f, finger in enumerate(ICUB_FINGERS)}
         tactile.update(
             {
@@ -414,7 +345,7 @@ def _ingest_icub(source: ICubGraspSource, name: str, out: _Collector) -> str:
                 for t in range(ICUB_TAXELS_PER_FINGERTIP)
             }
         )
-        out.blocks["tactile"].append(_Block(ids, time, tactile))
+        out.blocks["tactile"].append(Block(ids, time, tactile))
         out.add_trial(
             name,
             source.kind,
@@ -439,78 +370,7 @@ def _ingest_icub(source: ICubGraspSource, name: str, out: _Collector) -> str:
     return f"{name}: {kept} grasp file(s), {n_slices} time slices of 9 encoders + 65 tactile values"
 
 
-# --- wide tables ----------------------------------------------------------------------------------
-_VALUE_UNITS = {
-    "markers": ("m", "marker position in the lab frame", np.float32),
-    "keypoints": ("m", "hand keypoint position (OpenPose 21 layout)", np.float32),
-    "joint_angles": ("rad", "joint angle", np.float64),
-    "tactile": ("", "fingertip tactile reading (raw sensor units, 255 = no pressure)", np.float64),
-}
-
-
-def _assemble(collector: _Collector) -> dict[str, Table]:
-    tables: dict[str, Table] = {}
-    for table_name, blocks in collector.blocks.items():
-        unit, meaning, dtype = _VALUE_UNITS[table_name]
-        value_columns = list(dict.fromkeys(c for b in blocks for c in b.values))
-        extra_columns = list(dict.fromkeys(c for b in blocks for c in b.extra))
-        sizes = [len(b.time_s) for b in blocks]
-        total = int(sum(sizes))
-        data: dict[str, np.ndarray] = {
-            "subject": np.repeat(np.array([b.ids[0] for b in blocks], dtype=object), sizes),
-            "session": np.repeat(np.array([b.ids[1] for b in blocks], dtype=np.int64), sizes),
-            "trial": np.repeat(np.array([b.ids[2] for b in blocks], dtype=np.int64), sizes),
-            "frame": np.concatenate([np.arange(n, dtype=np.int64) for n in sizes]),
-        }
-        for column in extra_columns:
-            data[column] = np.repeat(np.array([b.extra.get(column) for b in blocks], dtype=object), sizes)
-        data["time_s"] = np.concatenate([b.time_s for b in blocks]).astype(np.float64)
-        for column in value_columns:
-            filled = np.full(total, np.nan, dtype=dtype)
-            offset = 0
-            for block, n in zip(blocks, sizes, strict=True):
-                if column in block.values:
-                    filled[offset : offset + n] = block.values[column]
-                offset += n
-            data[column] = filled
-        frame = pd.DataFrame(data)
-        for column in extra_columns:
-            if all(isinstance(v, float) for v in frame[column]):
-                frame[column] = frame[column].astype(np.float64)
-        columns = {
-            "subject": Column("", "subject id"),
-            "session": Column("", "recording session"),
-            "trial": Column("", "trial number"),
-            "frame": Column("", "frame index within the trial"),
-            "time_s": Column("s", "time on the recording clock (NaN if the source has none)"),
-        }
-        if "hand" in extra_columns:
-            columns["hand"] = Column("", "left or right hand")
-        if "moving" in extra_columns:
-            columns["moving"] = Column("", "1 if this hand moved the object (ContactPose), NaN if unknown")
-        columns.update({c: Column(unit, meaning) for c in value_columns})
-        tables[table_name] = Table(frame, columns)
-    trials = pd.DataFrame(collector.trials, columns=list(TRIAL_COLUMNS))
-    trials = trials.astype(
-        {
-            "object": "string",
-            "intent": "string",
-            "label": "string",
-            "hand": "string",
-            "session": np.int64,
-            "trial": np.int64,
-            "repetition": np.int64,
-            "n_frames": np.int64,
-            "start_s": np.float64,
-            "end_s": np.float64,
-            "rate_hz": np.float64,
-        }
-    )
-    tables["trials"] = Table(trials, TRIAL_COLUMNS)
-    return tables
-
-
-def ingest_input_files(config: IngestConfig) -> list[Path]:
+def source_files(config: IngestConfig) -> list[Path]:
     """Every file the ingest section reads, in a stable order (for provenance and staleness)."""
     files: list[Path] = []
     for source in config.sources:

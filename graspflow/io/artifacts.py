@@ -5,9 +5,8 @@ Layout and rules (DESIGN.md, "Artifacts"):
 - one table per file, ``<run_dir>/<stage>/<table>.parquet``, written with zstd and byte-stream-split
   encoding for float columns (it makes float32 marker positions compress about twice as well);
 - provenance as JSON under the schema metadata key ``graspflow``;
-- all tables of one stage are committed together: each is written to a temporary file in the
-  destination folder first and only when all of them are complete are they renamed into place, so a
-  failing or killed stage leaves the previous artifacts readable and unchanged.
+- all outputs of one stage (tables, figures, files) are committed together by
+  :mod:`graspflow.io.commit`, so a failing or killed stage leaves the previous artifacts unchanged.
 """
 
 from __future__ import annotations
@@ -15,8 +14,9 @@ from __future__ import annotations
 import json
 import os
 import secrets
-from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +43,8 @@ class Provenance:
     """What produced an artifact, enough to decide whether it is stale.
 
     ``inputs`` maps each input (an upstream artifact or a source recording) to its sha256;
-    ``outputs`` lists every table the stage wrote in the same commit, so a partial set is detectable.
+    ``outputs`` lists every table the stage wrote in the same commit, so a partial set is detectable,
+    and ``files`` the sha256 of every figure and other file of that commit (relative paths).
     """
 
     stage: str
@@ -54,6 +55,7 @@ class Provenance:
     outputs: tuple[str, ...]
     seed: int | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    files: dict[str, str] = field(default_factory=dict)
 
     def to_json(self, table: str, columns: Mapping[str, Column]) -> str:
         block = asdict(self)
@@ -126,63 +128,41 @@ def _write_parquet(table: pa.Table, path: Path) -> None:
         os.fsync(stream.fileno())
 
 
-def write_tables(
-    stage_dir: str | Path,
-    tables: Mapping[str, Table],
-    provenance: Provenance,
-    *,
-    prune: bool = True,
-) -> dict[str, Path]:
-    """Write all ``tables`` of one stage, all or nothing.
+def write_table_file(path: str | Path, name: str, table: Table, provenance: Provenance) -> Path:
+    """Write one table with its provenance to ``path`` (durable on return). Called by the commit."""
+    path = Path(path)
+    arrow = _to_arrow(table.frame)
+    unknown = set(table.columns) - set(arrow.column_names)
+    if unknown:
+        raise ValueError(f"table {name!r}: units given for missing columns {sorted(unknown)}")
+    prov = provenance if not table.extra else _with_extra(provenance, table.extra)
+    meta = dict(arrow.schema.metadata or {})
+    meta[METADATA_KEY] = prov.to_json(name, table.columns).encode()
+    _write_parquet(arrow.replace_schema_metadata(meta), path)
+    return path
 
-    Every table goes to a temporary file beside its destination; only after all of them are written
-    are they renamed into place (``os.replace`` is atomic on POSIX). On any failure the temporary
-    files are removed and the previous artifacts stay as they were. With ``prune``, artifacts of an
-    earlier run that this run no longer produces are removed, so the folder holds one consistent set.
-    """
-    stage_dir = ensure_writable(stage_dir)
-    if set(provenance.outputs) != set(tables):
-        raise ValueError(f"provenance lists {sorted(provenance.outputs)} but tables are {sorted(tables)}")
-    token = f"{os.getpid()}-{secrets.token_hex(4)}"
-    pending: list[tuple[Path, Path]] = []
-    try:
-        for name, item in tables.items():
-            arrow = _to_arrow(item.frame)
-            unknown = set(item.columns) - set(arrow.column_names)
-            if unknown:
-                raise ValueError(f"table {name!r}: units given for missing columns {sorted(unknown)}")
-            prov = provenance if not item.extra else _with_extra(provenance, item.extra)
-            meta = dict(arrow.schema.metadata or {})
-            meta[METADATA_KEY] = prov.to_json(name, item.columns).encode()
-            arrow = arrow.replace_schema_metadata(meta)
-            final = artifact_path(stage_dir, name)
-            temporary = stage_dir / f".{final.name}.tmp-{token}"
-            pending.append((temporary, final))
-            _write_parquet(arrow, temporary)
-    except OSError as exc:
-        _discard(pending)
-        raise ArtifactError(f"{stage_dir}: cannot write artifacts ({exc.strerror or exc})") from exc
-    except BaseException:
-        _discard(pending)
-        raise
-    for temporary, final in pending:
-        os.replace(temporary, final)
-    if prune:
-        for old in stage_dir.glob(f"*{PARQUET_SUFFIX}"):
-            if old.stem not in tables:
-                old.unlink(missing_ok=True)
-    return {final.stem: final for _, final in pending}
+
+def write_tables(stage_dir: str | Path, tables: Mapping[str, Table], provenance: Provenance) -> dict[str, Path]:
+    """Commit ``tables`` alone into ``stage_dir``, all or nothing (see :mod:`graspflow.io.commit`)."""
+    from graspflow.io.commit import Staging, commit
+
+    commit(Staging(stage_dir), tables, provenance)
+    return {name: artifact_path(stage_dir, name) for name in tables}
 
 
 def _with_extra(provenance: Provenance, extra: Mapping[str, Any]) -> Provenance:
     merged = dict(provenance.extra)
     merged.update(extra)
-    return Provenance(**{**asdict(provenance), "outputs": provenance.outputs, "extra": merged})
+    return replace(provenance, extra=merged)
 
 
-def _discard(pending: list[tuple[Path, Path]]) -> None:
-    for temporary, _ in pending:
-        temporary.unlink(missing_ok=True)
+@contextmanager
+def _parquet_errors(path: Path) -> Iterator[None]:
+    """Turn pyarrow's and the OS's read errors into one ArtifactError line naming the file."""
+    try:
+        yield
+    except (pa.ArrowException, OSError) as exc:
+        raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
 
 
 def read_table(path: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
@@ -190,19 +170,15 @@ def read_table(path: str | Path, columns: list[str] | None = None) -> pd.DataFra
     path = Path(path)
     if not path.is_file():
         raise ArtifactError(f"{path}: artifact not found", hint="run the stage that writes it first")
-    try:
+    with _parquet_errors(path):
         return pq.read_table(path, columns=columns).to_pandas()
-    except (pa.ArrowException, OSError) as exc:
-        raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
 
 
 def read_provenance(path: str | Path) -> dict[str, Any]:
     """The provenance block of an artifact (empty dict if the file carries none)."""
     path = Path(path)
-    try:
+    with _parquet_errors(path):
         schema = pq.read_schema(path)
-    except (pa.ArrowException, OSError) as exc:
-        raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
     raw = (schema.metadata or {}).get(METADATA_KEY)
     return json.loads(raw) if raw else {}
 
@@ -210,10 +186,8 @@ def read_provenance(path: str | Path) -> dict[str, Any]:
 def describe(path: str | Path) -> dict[str, Any]:
     """Schema, row count and provenance of an artifact, for ``graspflow inspect``."""
     path = Path(path)
-    try:
+    with _parquet_errors(path):
         parquet = pq.ParquetFile(path)
-    except (pa.ArrowException, OSError) as exc:
-        raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
     schema = parquet.schema_arrow
     return {
         "path": str(path),
@@ -223,32 +197,3 @@ def describe(path: str | Path) -> dict[str, Any]:
         "columns": [(f.name, str(f.type)) for f in schema],
         "provenance": read_provenance(path),
     }
-
-
-def write_figure(figure, path: str | Path, dpi: int = 110) -> Path:
-    """Save a matplotlib figure as PNG atomically (temporary file, then rename) and close it."""
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    ensure_writable(path.parent)
-    temporary = path.parent / f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}"
-    try:
-        figure.savefig(temporary, dpi=dpi, format="png")
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
-        plt.close(figure)
-    return path
-
-
-def write_text(path: str | Path, text: str) -> Path:
-    """Write a text file (e.g. an MJCF model) atomically."""
-    path = Path(path)
-    ensure_writable(path.parent)
-    temporary = path.parent / f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}"
-    try:
-        temporary.write_text(text)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
-    return path

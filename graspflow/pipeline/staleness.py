@@ -1,16 +1,18 @@
-"""Is a stage up to date? Compare what its artifacts record with what it would run on now.
+"""Is a stage up to date? Compare its commit record with what it would run on now.
 
-Checks go cheapest first, as ``dvc status`` does: the artifacts exist and belong to one commit, the
-stage's code version, the sha256 of its validated config section, the set of its inputs, and last
-the content hash of each input (hashes are cached per process by size and mtime).
+Checks go cheapest first, as ``dvc status`` does: a commit record exists, the stage's code version,
+the sha256 of its validated config section, the set of its inputs and their content hashes, then
+every output (tables, figures, files) is still there with the bytes it was committed with. File
+hashes are cached per process by size and mtime, so a second check costs little.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 from graspflow.errors import ArtifactError
-from graspflow.io.artifacts import PARQUET_SUFFIX, read_provenance
+from graspflow.io.commit import COMMIT_RECORD, read_commit
 from graspflow.io.hashing import sha256_file
 
 
@@ -19,43 +21,42 @@ def why_stale(
     *,
     code_version: str,
     config_sha256: str,
-    input_files: list[Path],
+    inputs: Mapping[str, str | None],
 ) -> str | None:
-    """``None`` if the artifacts in ``stage_dir`` are current, else the reason the stage must run."""
-    artifacts = sorted(stage_dir.glob(f"*{PARQUET_SUFFIX}")) if stage_dir.is_dir() else []
-    if not artifacts:
+    """``None`` if the outputs in ``stage_dir`` are current, else the reason the stage must run.
+
+    ``inputs`` maps every declared input to its sha256 now, ``None`` for an optional input that is absent.
+    """
+    try:
+        record = read_commit(stage_dir)
+    except ArtifactError:
+        return f"{COMMIT_RECORD} is unreadable"
+    if record is None:
         return "no artifacts yet"
-    records = {}
-    for path in artifacts:
-        try:
-            records[path.stem] = read_provenance(path)
-        except ArtifactError:
-            return f"{path.name} is unreadable"
-    reference = next(iter(records.values()))
-    outputs = reference.get("outputs")
-    if not outputs:
-        return f"{artifacts[0].name} carries no graspflow provenance"
-    missing = [name for name in outputs if name not in records]
-    if missing:
-        return f"artifact {missing[0]}{PARQUET_SUFFIX} is missing"
-    signature = ("code_version", "config_sha256", "inputs", "outputs")
-    if any(tuple(records[n].get(k) for k in signature) != tuple(reference.get(k) for k in signature) for n in outputs):
-        return "its artifacts come from different runs"
-    if reference.get("code_version") != code_version:
-        return f"stage code changed (version {reference.get('code_version')} -> {code_version})"
-    if reference.get("config_sha256") != config_sha256:
+    if record.get("code_version") != code_version:
+        return f"stage code changed (version {record.get('code_version')} -> {code_version})"
+    if record.get("config_sha256") != config_sha256:
         return "its config section changed"
-    recorded: dict[str, str] = reference.get("inputs", {})
-    current = {str(p) for p in input_files}
-    added, removed = sorted(current - set(recorded)), sorted(set(recorded) - current)
+    recorded: dict[str, str] = record.get("inputs", {})
+    current = {name: digest for name, digest in inputs.items() if digest is not None}
+    added, removed = sorted(set(current) - set(recorded)), sorted(set(recorded) - set(current))
     if added:
         return f"new input {added[0]}"
     if removed:
-        return f"input {removed[0]} no longer used"
+        return f"input {removed[0]} {'is gone' if removed[0] in inputs else 'no longer used'}"
     for name, digest in recorded.items():
-        path = Path(name)
-        if not path.is_file():
-            return f"input {name} is gone"
-        if sha256_file(path) != digest:
+        if current[name] != digest:
             return f"input {name} changed"
+    for relative, digest in record.get("outputs", {}).items():
+        path = stage_dir / relative
+        if not path.is_file():
+            kind = "artifact" if relative.endswith(".parquet") and "/" not in relative else "output"
+            return f"{kind} {relative} is missing"
+        if sha256_file(path) != digest:
+            return f"output {relative} changed since it was written"
     return None
+
+
+def input_hashes(paths: Mapping[str, Path]) -> dict[str, str | None]:
+    """sha256 of each input that exists (``None`` for those that do not)."""
+    return {name: sha256_file(path) if path.is_file() else None for name, path in paths.items()}

@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import Field, PositiveFloat, PositiveInt, ValidationInfo, field_validator
 
-from graspflow.config.types import StrictModel
+from graspflow.config.types import ExistingFile, StrictModel
 
 BUILT_IN_REFERENCES = Path(__file__).parent / "references"
 
@@ -41,8 +41,10 @@ class TaxonomyConfig(StrictModel):
     eigenspaces: EigenspaceSettings = EigenspaceSettings()
     references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
     pca_components: PositiveInt = Field(5, description="the PCA baseline of seed 000 Fig. 5")
-    truth: Literal["none", "lab"] = Field(
-        "none", description="lab: score against the virtual lab's grasp types and family dimensions"
+    truth: Literal["none", "lab"] | ExistingFile = Field(
+        "none",
+        description="grasp types and family dimensions to score against: the lab stage's (lab) or a Parquet "
+        "table with columns grasp_type and dimension",
     )
 
     @field_validator("references")

@@ -13,12 +13,16 @@ from sklearn.mixture import GaussianMixture
 
 from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.io.artifacts import Column, Table
+from graspflow.postures import movement_postures
 from graspflow.taxonomy.config import TaxonomyConfig
-from graspflow.taxonomy.eigenspaces import MultipleEigenspaces, rho_by_dimension
-from graspflow.taxonomy.postures import movement_postures
+from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
 from graspflow.taxonomy.references import ReferenceSet, distances_to_segment
+from graspflow.taxonomy.subspaces import rho_by_dimension
 
 IDENTITY = ["subject", "session", "trial", "frame"]
+
+
+TAXONOMY_TABLES = ("eigenspaces", "eigenspace_basis", "assignments", "scores")
 
 
 @dataclass
@@ -42,20 +46,8 @@ class TaxonomyResult:
 
 
 def _estimator(cfg: TaxonomyConfig) -> MultipleEigenspaces:
-    s = cfg.eigenspaces
-    return MultipleEigenspaces(
-        seed_scope=s.seed_scope,
-        sigma_scale=s.sigma_scale,
-        sigma_norm=s.sigma_norm,
-        delta_threshold=s.delta_threshold,
-        rho_upgrade=s.rho_upgrade,
-        rho_accept=s.rho_accept,
-        k3=s.k3,
-        k2=s.k2,
-        tol=s.tol,
-        max_cycles=s.max_cycles,
-        n_jobs=s.n_jobs,
-    )
+    """The estimator with the config's settings: every field of ``eigenspaces`` is one of its parameters."""
+    return MultipleEigenspaces(**cfg.eigenspaces.model_dump())
 
 
 def _resolved_dimensions(X: np.ndarray, true: np.ndarray, rho_upgrade: float) -> dict[str, int]:

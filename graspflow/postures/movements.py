@@ -1,4 +1,4 @@
-"""Which postures the taxonomy analyses: N frames spanning each grasp movement (seed 000, section 2).
+"""Postures of grasp movements: N frames spanning each grasp movement (seed 000, section 2).
 
 Seed 000 keeps "only 20 frames of each interval, which contain in full the grasping movement". A
 movement here runs from its onset (the hand leaves its starting posture) to the start of the hold

@@ -1,0 +1,237 @@
+"""Growing eigenspaces (seed 000, 3.1.1 and 3.1.2.1): seeds of adjacent postures, then each eigenspace takes
+the non-members it reconstructs best while its error allows, raising its dimension when it must.
+
+The candidate search reads the postures in compact blocks in best-first order; one compiled call grows an
+eigenspace until it stops and releases the GIL, so eigenspaces grow in parallel threads.
+"""
+
+from __future__ import annotations
+
+import itertools
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from graspflow.taxonomy.subspaces import Eigenspace, Thresholds, _squared_delta, rho_by_dimension
+
+
+@dataclass(frozen=True)
+class PostureBlocks:
+    """The postures cut into compact blocks by k-d splits: block ``b`` holds the rows
+    ``order[start[b]:start[b + 1]]``, all within ``radii[b]`` of ``centres[b]``; ``points`` are the postures
+    in that order, so that a block's postures are read from contiguous memory."""
+
+    order: np.ndarray
+    start: np.ndarray
+    centres: np.ndarray
+    radii: np.ndarray
+    points: np.ndarray
+    position: np.ndarray  # where each row sits in ``order``
+
+
+def posture_blocks(X: np.ndarray, leaf_size: int = 64) -> PostureBlocks:
+    """Split at the median of the widest coordinate until every block holds at most ``leaf_size`` rows."""
+    pending, done = [np.arange(len(X))], []
+    while pending:
+        rows = pending.pop()
+        if len(rows) <= leaf_size:
+            done.append(rows)
+            continue
+        points = X[rows]
+        axis = int(np.argmax(points.max(axis=0) - points.min(axis=0)))
+        order = np.argsort(points[:, axis], kind="stable")
+        half = len(rows) // 2
+        pending += [rows[order[:half]], rows[order[half:]]]
+    centres = np.stack([X[rows].mean(axis=0) for rows in done])
+    radii = np.array([np.sqrt(((X[rows] - c) ** 2).sum(axis=1).max()) for rows, c in zip(done, centres, strict=True)])
+    start = np.r_[0, np.cumsum([len(rows) for rows in done])]
+    order = np.concatenate(done)
+    position = np.empty_like(order)
+    position[order] = np.arange(len(order))
+    return PostureBlocks(order, start, centres, radii, np.ascontiguousarray(X[order]), position)
+
+
+def make_seeds(groups: np.ndarray, scope: int) -> list[Eigenspace]:
+    """Seeds of dimension 0 from temporally adjacent postures (3.1.1): consecutive runs of ``scope``
+    datapoints inside each group (movement), in the order given; a group's remainder joins its last seed."""
+    seeds = []
+    boundaries = np.flatnonzero(np.r_[True, groups[1:] != groups[:-1], True])
+    for start, stop in itertools.pairwise(boundaries):
+        edges = list(range(start, stop, scope))
+        if len(edges) > 1 and stop - edges[-1] < scope:
+            edges.pop()
+        edges.append(stop)
+        for a, b in itertools.pairwise(edges):
+            seeds.append(Eigenspace(members=np.arange(a, b, dtype=np.int64), dimension=0))
+    return seeds
+
+
+@njit(cache=True, nogil=True)
+def _block_candidates(points, order, start, centres, radii, skip, mean, basis, threshold, count):
+    """The ``count`` rows with the smallest delta below ``threshold``, in index order, among the postures
+    not marked in ``skip``, by a best-first search over the blocks. delta is 1-Lipschitz in the posture,
+    so no posture of a block whose centre lies at delta_c from the space is closer than delta_c - radius:
+    blocks are read in the order of that bound, until it reaches the threshold or the count-th smallest
+    delta found. ``points`` are the postures in block order (``points[i]`` is row ``order[i]``), and
+    ``skip`` is indexed the same way, so that a block is read from contiguous memory."""
+    centred = np.empty(points.shape[1])
+    bounds = np.empty(len(radii))
+    for b in range(len(radii)):
+        bounds[b] = np.sqrt(_squared_delta(centres[b], mean, basis, centred)) - radii[b] - 1e-9  # round-off
+    near = np.flatnonzero(bounds < threshold)
+    near = near[np.argsort(bounds[near])]
+    heap_squared = np.empty(count)  # squared deltas: the same order, no root per posture
+    heap_row = np.empty(count, dtype=np.int64)
+    n, limit = 0, threshold * threshold
+    for b in near:
+        if n == count and bounds[b] >= np.sqrt(heap_squared[0]):
+            break
+        for position in range(start[b], start[b + 1]):
+            if skip[position]:
+                continue
+            squared = _squared_delta(points[position], mean, basis, centred)
+            if squared < limit and (n < count or squared < heap_squared[0]):
+                n = _offer(heap_squared, heap_row, n, squared, order[position])
+    return np.sort(heap_row[:n])
+
+
+@njit(cache=True, nogil=True)
+def _offer(heap_value, heap_row, n, value, row):
+    """Put (value, row) into a max-heap of capacity len(heap_value) holding n entries, dropping the
+    largest when full; returns the new count."""
+    if n < len(heap_value):  # sift up from the end
+        k = n
+        n += 1
+        while k > 0 and heap_value[(k - 1) // 2] < value:
+            heap_value[k], heap_row[k] = heap_value[(k - 1) // 2], heap_row[(k - 1) // 2]
+            k = (k - 1) // 2
+    else:  # replace the largest and sift down
+        k = 0
+        while 2 * k + 1 < n:
+            child = 2 * k + 1
+            if child + 1 < n and heap_value[child + 1] > heap_value[child]:
+                child += 1
+            if heap_value[child] <= value:
+                break
+            heap_value[k], heap_row[k] = heap_value[child], heap_row[child]
+            k = child
+    heap_value[k], heap_row[k] = value, row
+    return n
+
+
+_ACCEPTED, _UPGRADED, _REVERTED = 0, 1, 2
+
+
+@njit(cache=True)
+def _grown(X, rows, count, total, scatter, dimension, rho_upgrade, rho_accept):
+    """The accept / upgrade / revert test of 3.1.2.1 for ``rows`` entering a space of ``count`` members
+    with sums ``total`` and ``scatter`` at ``dimension``: returns (code, new sums, dimension, rho, mean,
+    basis). rho(d)^2 (Eq. 2) is the variance left after the first d principal directions; an order-0
+    space needs only the trace, so most steps (of seeds) take no eigendecomposition."""
+    n_features = X.shape[1]
+    entering = X[rows]
+    total = total + entering.sum(axis=0)
+    scatter = scatter + entering.T @ entering
+    n = count + len(rows)
+    mean = total / n
+    covariance = scatter / n - np.outer(mean, mean)
+    empty = np.empty((0, n_features))
+    if dimension == 0:
+        rho = np.sqrt(max(np.trace(covariance), 0.0))
+        if rho < rho_upgrade:
+            return _ACCEPTED, total, scatter, 0, rho, mean, empty
+    values, vectors = np.linalg.eigh(covariance)  # ascending
+    rho = rho_by_dimension(values)
+    code, d = _ACCEPTED, dimension
+    if dimension == 0 or not rho[dimension] < rho_upgrade:
+        # rho(d) >= rho_th2: try one more direction, accepted if it brings rho under rho_th1
+        if dimension + 1 <= min(n - 1, n_features) and rho[dimension + 1] < rho_accept:
+            code, d = _UPGRADED, dimension + 1
+        else:
+            return _REVERTED, total, scatter, dimension, 0.0, mean, empty
+    basis = np.empty((d, n_features))
+    for k in range(d):
+        basis[k] = vectors[:, n_features - 1 - k]
+    return code, total, scatter, d, rho[d], mean, basis
+
+
+OUTCOMES = ("accepted", "upgraded", "reverted", "exhausted", "accepted again", "upgraded again")
+
+
+_EXHAUSTED, _AGAIN = 3, 4  # outcome codes after _ACCEPTED, _UPGRADED, _REVERTED; "again" = code + _AGAIN
+
+
+def grow(
+    space: Eigenspace, X: np.ndarray, blocks: PostureBlocks, limits: Thresholds, max_steps: int | None = None
+) -> dict[str, int]:
+    """Grow one eigenspace until it stops (3.1.2.1), or for at most ``max_steps`` iterations: each takes the
+    at most ``size`` non-members of smallest delta under delta_th (a best-first search over the blocks) and
+    applies the accept / upgrade / revert test of :func:`_grown`, all in compiled code. A space grows
+    independently of the others, so spaces can grow in parallel threads (the kernel releases the GIL).
+    Returns how many iterations ended with each of :data:`OUTCOMES`."""
+    if len(getattr(_scratch, "inside", ())) != len(X):
+        _scratch.inside, _scratch.seen = np.zeros(len(X), dtype=np.bool_), np.zeros(len(X), dtype=np.bool_)
+    inside, seen = _scratch.inside, _scratch.seen
+    held = space.members if space.held is None else space.held
+    members, held, total, scatter, dimension, rho, mean, basis, counts, stopped = _grow_until_stopped(
+        X, blocks.points, blocks.order, blocks.position, blocks.start, blocks.centres, blocks.radii, inside, seen,
+        space.members, held, space.total, space.scatter, space.dimension, space.rho, space.mean, space.basis,
+        limits.delta, limits.rho_upgrade, limits.rho_accept, 2**62 if max_steps is None else max_steps,
+    )  # fmt: skip
+    space.members, space.held, space.total, space.scatter = members, held, total, scatter
+    space.dimension, space.rho, space.mean, space.basis = int(dimension), float(rho), mean, basis
+    space.growing = not stopped
+    return dict(zip(OUTCOMES, counts.tolist(), strict=True))
+
+
+_scratch = threading.local()  # per thread: membership masks that the growing kernel leaves cleared
+
+
+@njit(cache=True, nogil=True)
+def _grow_until_stopped(
+    X, points, order, position, start, centres, radii, inside, seen, members, held, total, scatter, dimension, rho,
+    mean, basis, delta_th, rho_upgrade, rho_accept, max_steps,
+):  # fmt: skip
+    inside[position[members]] = True  # by position in block order, as the search reads it
+    seen[held] = True
+    counts = np.zeros(6, dtype=np.int64)
+    entered, novel = [members], [held]  # sorted arrays whose union is the new members / held postures
+    size, stopped = len(members), False
+    for _ in range(max_steps):
+        chosen = _block_candidates(points, order, start, centres, radii, inside, mean, basis, delta_th, size)
+        if len(chosen) == 0:
+            counts[_EXHAUSTED] += 1
+            stopped = True
+            break
+        step = _grown(X, chosen, size, total, scatter, dimension, rho_upgrade, rho_accept)
+        if step[0] == _REVERTED:
+            counts[_REVERTED] += 1
+            stopped = True
+            break
+        code, total, scatter, dimension, rho, mean, basis = step
+        first_time = np.array([not seen[row] for row in chosen])
+        inside[position[chosen]] = True
+        seen[chosen] = True
+        entered.append(chosen)
+        fresh = first_time.any()
+        if fresh:
+            novel.append(chosen[first_time])
+        counts[code if fresh else code + _AGAIN] += 1
+        size += len(chosen)
+    members, held = _sorted_union(entered), _sorted_union(novel)
+    inside[position[members]] = False
+    seen[held] = False
+    return members, held, total, scatter, dimension, rho, mean, basis, counts, stopped
+
+
+@njit(cache=True, nogil=True)
+def _sorted_union(parts):
+    """The sorted concatenation of disjoint index arrays."""
+    out = np.empty(sum([len(part) for part in parts]), dtype=np.int64)
+    at = 0
+    for part in parts:
+        out[at : at + len(part)] = part
+        at += len(part)
+    return np.sort(out)

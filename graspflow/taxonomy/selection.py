@@ -1,0 +1,217 @@
+"""Choosing among grown eigenspaces (seed 000, 3.1.2.2 and 3.3): datapoint reduction, MDL selection, unification.
+
+Each posture stays in at most the two eigenspaces that reconstruct it best (3.3.1); a subset of eigenspaces
+is chosen by minimum description length (Eq. 3-7 with the savings of 3.3.2); at the end each posture goes
+to one eigenspace at most and the order-0 eigenspaces are dropped (3.3.3).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
+
+import numpy as np
+import scipy.sparse as sp
+from joblib import effective_n_jobs
+from numba import njit
+
+from graspflow.taxonomy.subspaces import Eigenspace, Thresholds, _squared_delta, lower_dimension, refit
+
+
+def _stacked(spaces: list[Eigenspace]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Means, bases (zero-padded to the largest dimension) and dimensions of ``spaces``, for the kernels."""
+    width = max(s.dimension for s in spaces)
+    bases = np.zeros((len(spaces), width, len(spaces[0].mean)))
+    for j, space in enumerate(spaces):
+        bases[j, : space.dimension] = space.basis
+    dims = np.array([s.dimension for s in spaces], dtype=np.int64)
+    return np.stack([s.mean for s in spaces]), bases, dims
+
+
+def member_errors(spaces: list[Eigenspace], X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every (eigenspace, member) pair, laid out space by space: the owner's index, the posture and its
+    delta (Eq. 1), in one compiled pass."""
+    sizes = np.array([s.size for s in spaces], dtype=np.int64)
+    owner = np.repeat(np.arange(len(spaces)), sizes)
+    point = np.concatenate([s.members for s in spaces])
+    return owner, point, _pair_errors(X, point, owner, *_stacked(spaces))
+
+
+@njit(cache=True, nogil=True)
+def _pair_errors(X, point, owner, means, bases, dims):
+    out = np.empty(len(point))
+    centred = np.empty(X.shape[1])
+    for i in range(len(point)):
+        j = owner[i]
+        out[i] = np.sqrt(_squared_delta(X[point[i]], means[j], bases[j, : dims[j]], centred))
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _best_pairs(X, point, offsets, lo, hi, means, bases, dims, keep):
+    """For the pairs ``lo:hi`` (pair i: posture point[i] in the space j with offsets[j] <= i < offsets[j + 1]),
+    each posture's ``keep`` smallest deltas and their pairs, in order (ties: the earlier pair)."""
+    best_error = np.full((len(X), keep), np.inf)
+    best_pair = np.full((len(X), keep), -1, dtype=np.int64)
+    centred = np.empty(X.shape[1])
+    j = np.searchsorted(offsets, lo, side="right") - 1
+    for i in range(lo, hi):
+        while i >= offsets[j + 1]:
+            j += 1
+        p = point[i]
+        e = np.sqrt(_squared_delta(X[p], means[j], bases[j, : dims[j]], centred))  # as member_errors
+        if e < best_error[p, keep - 1]:
+            k = keep - 1
+            while k > 0 and best_error[p, k - 1] > e:
+                best_error[p, k], best_pair[p, k] = best_error[p, k - 1], best_pair[p, k - 1]
+                k -= 1
+            best_error[p, k], best_pair[p, k] = e, i
+    return best_error, best_pair
+
+
+@njit(cache=True, nogil=True)
+def _merged_best(error_a, pair_a, error_b, pair_b):
+    """Merge two per-posture best lists, ``a`` from pairs before ``b``'s (so ``a`` wins ties)."""
+    keep = error_a.shape[1]
+    error, pair = np.empty_like(error_a), np.empty_like(pair_a)
+    for p in range(len(error_a)):
+        ia = ib = 0
+        for k in range(keep):
+            if error_a[p, ia] <= error_b[p, ib]:
+                error[p, k], pair[p, k] = error_a[p, ia], pair_a[p, ia]
+                ia += 1
+            else:
+                error[p, k], pair[p, k] = error_b[p, ib], pair_b[p, ib]
+                ib += 1
+    return error, pair
+
+
+def best_memberships(spaces: list[Eigenspace], X: np.ndarray, keep: int, threads: int) -> list[np.ndarray]:
+    """For each eigenspace, which of its members it reconstructs among the ``keep`` best of all eigenspaces
+    holding that posture (ties: the earlier eigenspace). The (eigenspace, member) pairs are cut into
+    ``threads`` ranges whose per-posture best lists are merged; no error is stored per pair (about
+    2 x 10^8 pairs in the first cycle at 100,000 postures)."""
+    point = np.concatenate([s.members for s in spaces])
+    offsets = np.r_[0, np.cumsum([s.size for s in spaces])].astype(np.int64)
+    means, bases, dims = _stacked(spaces)
+    cuts = np.linspace(0, len(point), threads + 1).astype(np.int64)
+
+    def part(k):
+        return _best_pairs(X, point, offsets, cuts[k], cuts[k + 1], means, bases, dims, keep)
+
+    with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
+        parts = list((pool.map if pool else map)(part, range(threads)))
+    error, pair = parts[0]
+    for other in parts[1:]:
+        error, pair = _merged_best(error, pair, *other)
+    kept = np.zeros(len(point), dtype=bool)
+    kept[pair[pair >= 0]] = True
+    return np.split(kept, offsets[1:-1])  # the pairs are laid out space by space
+
+
+def reduce_datapoints(
+    spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds, keep: int = 2, n_jobs: int | None = None
+) -> list[Eigenspace]:
+    """Datapoint reduction (3.3.1): each posture stays in the ``keep`` eigenspaces that reconstruct it best;
+    changed eigenspaces are refitted and lowered in dimension while rho stays under rho_th2. ``n_jobs``
+    threads share the error computation (the result does not depend on it)."""
+    if not spaces:
+        return spaces
+    out = []
+    for space, kept in zip(spaces, best_memberships(spaces, X, keep, effective_n_jobs(n_jobs)), strict=True):
+        if kept.all():
+            out.append(space)
+            continue
+        space.members = space.members[kept]
+        if space.size == 0:
+            continue
+        space.growing = True  # its candidates changed: let it try again in the next cycle
+        out.append(lower_dimension(space, X, limits))
+    return out
+
+
+def savings_matrix(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> sp.csr_matrix:
+    """The MDL savings matrix C of Eq. 3 (sparse: only eigenspaces that share postures interact).
+
+    Diagonal, Eq. 4 with K2 kept (3.3.2): c_jj = K0 #E_j - K1 d_j - K2 #E_j d_j - K3 #E_j rho_j.
+    Off-diagonal, Eq. 7: c_jk = #E_jk (-K0 + K2 d_jk + K3 rho_jk) / 2. When both eigenspaces are kept, each
+    shared posture needs only one of its two encodings, so c_jk gives back the costlier one: d_jk and rho_jk
+    (the RMS error of the shared postures, "the maximal error ... w.r.t. E_j and E_k") belong to the same
+    eigenspace, the one whose K2 d + K3 rho is larger. Taking d_jk and rho_jk from different eigenspaces
+    would give back more than was paid: a 1-D strip of n postures lying inside a 2-D eigenspace would gain
+    at least n K2 - K1 by staying.
+    The halving is because h^T C h counts every pair twice (c_jk and c_kj), as in Leonardis et al.'s
+    formulation; without it a shared posture's saving would be taken back twice.
+    """
+    r = len(spaces)
+    n = np.array([s.size for s in spaces], dtype=float)
+    d = np.array([s.dimension for s in spaces], dtype=float)
+    rho = np.array([s.rho for s in spaces])
+    diagonal = n - limits.k1 * d - limits.k2 * n * d - limits.k3 * n * rho
+    owner, point, error = member_errors(spaces, X)
+    order = np.lexsort((owner, point))
+    owner, point, error = owner[order], point[order], error[order]
+    same = np.flatnonzero(point[1:] == point[:-1])  # pairs (after reduction a posture is in <= 2 spaces)
+    rows, columns = owner[same], owner[same + 1]
+    keys = rows * r + columns
+    unique, inverse = np.unique(keys, return_inverse=True)
+    count = np.bincount(inverse)
+    rms_j = np.sqrt(np.bincount(inverse, error[same] ** 2) / count)
+    rms_k = np.sqrt(np.bincount(inverse, error[same + 1] ** 2) / count)
+    # Per shared posture, the cost of its encoding in E_j and in E_k (coefficients and error).
+    cost_j = limits.k2 * d[unique // r] + limits.k3 * rms_j
+    cost_k = limits.k2 * d[unique % r] + limits.k3 * rms_k
+    values = count * 0.5 * (-1.0 + np.maximum(cost_j, cost_k))
+    upper = sp.coo_matrix((values, (unique // r, unique % r)), shape=(r, r))
+    return (upper + upper.T + sp.diags(diagonal)).tocsr()
+
+
+def greedy_selection(C: sp.csr_matrix) -> np.ndarray:
+    """Greedy maximisation of h^T C h (3.1.2.2): add the eigenspace with the largest gain while it is positive."""
+    r = C.shape[0]
+    if r == 0:
+        return np.empty(0, dtype=np.int64)
+    gains = C.diagonal().astype(float).copy()
+    chosen = np.zeros(r, dtype=bool)
+    off = (C - sp.diags(C.diagonal())).tocsr()
+    while True:  # adding j changes every other k's gain by 2 c_jk
+        candidates = np.where(chosen, -np.inf, gains)
+        j = int(np.argmax(candidates))
+        if candidates[j] <= 0.0:
+            break
+        chosen[j] = True
+        row = slice(off.indptr[j], off.indptr[j + 1])
+        gains[off.indices[row]] += 2.0 * off.data[row]
+    return np.flatnonzero(chosen)
+
+
+def select_eigenspaces(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> list[Eigenspace]:
+    """Eigenspace selection by MDL (3.1.2.2): the greedy subset of ``spaces`` with the largest savings."""
+    if not spaces:
+        return spaces
+    keep = greedy_selection(savings_matrix(spaces, X, limits))
+    return [spaces[j] for j in keep]
+
+
+def unify(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> list[Eigenspace]:
+    """Final selection and unification (3.3.3): discard order-0 eigenspaces, then give every posture to the
+    one eigenspace (among those holding it) that reconstructs it best; as after the datapoint reduction,
+    an eigenspace that lost postures is lowered in dimension where the thresholds allow."""
+    spaces = [s for s in spaces if s.dimension > 0]
+    if not spaces:
+        return spaces
+    owner, point, error = member_errors(spaces, X)
+    order = np.lexsort((error, point))
+    point_sorted = point[order]
+    best = order[np.r_[True, point_sorted[1:] != point_sorted[:-1]]]
+    out = []
+    for j, space in enumerate(spaces):
+        members = np.sort(point[best][owner[best] == j])
+        if len(members) <= space.dimension:  # too few postures left to span its directions
+            continue
+        changed = len(members) != space.size
+        space.members = members
+        space = lower_dimension(space, X, limits) if changed else refit(space, X)
+        if space.dimension > 0:
+            out.append(space)
+    return out

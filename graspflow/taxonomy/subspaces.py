@@ -1,0 +1,161 @@
+"""One eigenspace (seed 000, section 3): a mean posture plus orthonormal directions, its errors and thresholds.
+
+delta (Eq. 1) is a posture's reconstruction error in an eigenspace and rho (Eq. 2) the RMS error of its
+members; every threshold is a multiple of ``sigma`` (Tables 2 and 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+# Eigenspaces whose errors are computed together in one matrix product (bounds the memory used).
+_SCAN_CHUNK_COLUMNS = 256
+
+
+@dataclass
+class Eigenspace:
+    """One eigenspace while the algorithm runs: its members define mean, basis and error."""
+
+    members: np.ndarray  # sorted int indices into the data
+    dimension: int
+    mean: np.ndarray | None = None  # (n_features,)
+    basis: np.ndarray | None = None  # (dimension, n_features), orthonormal rows
+    rho: float = 0.0  # RMS reconstruction error of the members (Eq. 2)
+    growing: bool = True
+    held: np.ndarray | None = None  # every posture it has ever held (for the stopping rule)
+    total: np.ndarray | None = None  # sum of the members
+    scatter: np.ndarray | None = None  # sum of the members' outer products
+
+    @property
+    def size(self) -> int:
+        return len(self.members)
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Table 2 and 3 of seed 000, in the data's units (sigma already applied)."""
+
+    sigma: float
+    delta: float  # delta_th: a datapoint may enter below this error
+    rho_upgrade: float  # rho_th2: below it the eigenspace is good as it is
+    rho_accept: float  # rho_th1: a dimension upgrade is accepted below it
+    k3: float  # K3/K0
+    k2: float  # K2/K0, cost of one coefficient
+    k1: float = 1.0  # K1/K0, cost of one eigendirection (= one posture, seed 000 after Eq. 4)
+
+
+SIGMA_NORMS = ("mean_variance", "spectral", "frobenius")
+
+
+def covariance_sigma(X: np.ndarray, scale: float = 0.75, norm: str = "mean_variance") -> float:
+    """sigma = scale * sqrt(||Cov(X)||) (Table 3 of seed 000), for a choice of matrix norm.
+
+    ``mean_variance`` (default): trace / n_features, the variance per element of a posture, the same
+    per-element view that sets K2/K0 = 1/24. ``spectral`` (the largest eigenvalue) and ``frobenius`` make
+    sigma about the spread of the whole data set along its first principal component: on the lab's
+    postures that is 49 deg, and every grasp type then falls into a handful of eigenspaces.
+    """
+    cov = np.atleast_2d(np.cov(X, rowvar=False))
+    if norm == "mean_variance":
+        value = np.trace(cov) / cov.shape[0]
+    elif norm == "spectral":
+        value = np.linalg.eigvalsh(cov)[-1]
+    elif norm == "frobenius":
+        value = np.linalg.norm(cov)
+    else:
+        raise ValueError(f"sigma_norm must be one of {SIGMA_NORMS}, got {norm!r}")
+    return scale * float(np.sqrt(value))
+
+
+def _covariance(count: int, total: np.ndarray, scatter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and (biased) covariance of a set from its sums: ``total`` = sum of the points, ``scatter`` = sum
+    of their outer products. Growing an eigenspace then only adds the new points' sums (no SVD of all
+    members per step)."""
+    mean = total / count
+    return mean, scatter / count - np.outer(mean, mean)
+
+
+@njit(cache=True)
+def rho_by_dimension(ascending_values):
+    """rho(d) (Eq. 2) for d = 0 .. D from the eigenvalues of the members' covariance (ascending, as eigh
+    gives them): the root of the variance left after the d largest."""
+    left = np.cumsum(np.maximum(ascending_values, 0.0))[::-1]
+    return np.sqrt(np.append(left, 0.0))
+
+
+def refit(space: Eigenspace, X: np.ndarray, limits: Thresholds | None = None) -> Eigenspace:
+    """Recompute sums, mean, basis and rho from the members at the space's dimension, or with ``limits`` at
+    the lowest dimension up to it whose error is still under rho_th2 (3.3.1); one eigendecomposition."""
+    points = X[space.members]
+    space.total, space.scatter = points.sum(axis=0), points.T @ points
+    d = min(space.dimension, max(space.size - 1, 0), X.shape[1])
+    space.mean, cov = _covariance(space.size, space.total, space.scatter)
+    if d:
+        values, vectors = np.linalg.eigh(cov)
+        rho = rho_by_dimension(values)
+        while limits is not None and d > 0 and rho[d - 1] < limits.rho_upgrade:
+            d -= 1
+        space.basis, space.rho = vectors[:, ::-1][:, :d].T.copy(), float(rho[d])
+    if d == 0:  # an order-0 space is its mean; rho(0) needs only the trace
+        space.basis, space.rho = np.empty((0, X.shape[1])), float(np.sqrt(max(np.trace(cov), 0.0)))
+    space.dimension = d
+    return space
+
+
+def lower_dimension(space: Eigenspace, X: np.ndarray, limits: Thresholds) -> Eigenspace:
+    """Refit from the members at the lowest dimension whose error is still under rho_th2 (3.3.1)."""
+    return refit(space, X, limits)
+
+
+def reconstruction_errors(X: np.ndarray, space: Eigenspace, rows: np.ndarray | None = None) -> np.ndarray:
+    """delta_ij of Eq. 1: distance of each posture to its projection onto the eigenspace."""
+    points = X if rows is None else X[rows]
+    centred = points - space.mean
+    squared = np.einsum("ij,ij->i", centred, centred)
+    if space.dimension:
+        coefficients = centred @ space.basis.T
+        squared = squared - np.einsum("ij,ij->i", coefficients, coefficients)
+    return np.sqrt(np.maximum(squared, 0.0))
+
+
+def errors_to_all(X: np.ndarray, spaces: list[Eigenspace]) -> np.ndarray:
+    """delta of every posture to every eigenspace, (n_samples, n_spaces), in blocks of matrix products.
+
+    ||x - m||^2 - ||B (x - m)||^2 = ||x||^2 - 2 x.m + ||m||^2 - sum_k (x.b_k - m.b_k)^2, for all the
+    eigenspaces of one dimension at once.
+    """
+    out = np.empty((X.shape[0], len(spaces)))
+    norms = np.einsum("ij,ij->i", X, X)
+    dims = np.array([s.dimension for s in spaces], dtype=np.int64)
+    for d in np.unique(dims):
+        columns = np.flatnonzero(dims == d)
+        step = max(1, _SCAN_CHUNK_COLUMNS // (d + 1))
+        for start in range(0, len(columns), step):
+            chunk = columns[start : start + step]
+            means = np.stack([spaces[k].mean for k in chunk])  # (m, D)
+            squared = norms[:, None] - 2.0 * (X @ means.T) + np.einsum("ij,ij->i", means, means)[None]
+            if d:
+                bases = np.stack([spaces[k].basis for k in chunk])  # (m, d, D)
+                shift = np.einsum("mkd,md->mk", bases, means)
+                coefficients = (X @ bases.reshape(-1, X.shape[1]).T).reshape(len(X), len(chunk), d) - shift[None]
+                squared -= np.einsum("nmk,nmk->nm", coefficients, coefficients)
+            out[:, chunk] = np.sqrt(np.maximum(squared, 0.0))
+    return out
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def _squared_delta(point, mean, basis, centred):
+    """delta^2 (Eq. 1) of one posture; ``centred`` is scratch space."""
+    squared = 0.0
+    for f in range(len(point)):
+        centred[f] = point[f] - mean[f]
+        squared += centred[f] * centred[f]
+    for k in range(basis.shape[0]):
+        coefficient = 0.0
+        for f in range(len(point)):
+            coefficient += basis[k, f] * centred[f]
+        squared -= coefficient * coefficient
+    return max(squared, 0.0)
