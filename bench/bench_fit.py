@@ -10,14 +10,14 @@ from filterpy.kalman import ExtendedKalmanFilter
 from bench.harness import Figure, benchmark, figure
 from graspflow.fit.config import FilterConfig
 from graspflow.fit.tracking import fit_trial
-from graspflow.hand.model import HandModel, limits_tree
+from graspflow.hand.model import HandModel
 from graspflow.io.layouts import load_layout
 
 
 def _recording(model: HandModel, n_frames: int, rate_hz: float, seed: int = 0) -> np.ndarray:
     """Markers of a smooth random movement of the model itself, 0.5 mm noise, 3 % of samples missing."""
     rng = np.random.default_rng(seed)
-    lower, upper = limits_tree()
+    lower, upper = model.tree.bounds()
     t = np.arange(n_frames)[:, None] / rate_hz
     bounded = np.isfinite(lower) & np.isfinite(upper)
     mid = np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)

@@ -18,8 +18,8 @@ from graspflow.decompose.nmfsc import (
 )
 from graspflow.decompose.synergies import ica_synergies, pca_synergies, principal_angles_deg
 from graspflow.decompose.temporal import active_samples, merge_demonstrations, preprocess, rmse_by_primitives
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import INNER_HAND_JOINTS
-from graspflow.hand.limits import limit_arrays
 from graspflow.lab.postures import closing_postures
 
 
@@ -95,7 +95,7 @@ def test_nonnegative_encodings_agree_with_scipy_nnls():
 # --- ICA ---------------------------------------------------------------------------------------------
 def test_ica_ranks_by_kurtosis_and_keeps_reconstructions_inside_the_joint_limits():
     rng = np.random.default_rng(5)
-    lower, upper = limit_arrays(INNER_HAND_JOINTS)
+    lower, upper = human_limits(INNER_HAND_JOINTS)
     sources = np.column_stack([rng.laplace(size=800), rng.uniform(-1, 1, 800), rng.exponential(size=800)])
     mixing = np.abs(rng.normal(size=(3, 24))) * 0.15
     X = np.clip((lower + upper) / 2 + sources @ mixing, lower, upper)

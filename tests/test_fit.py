@@ -11,7 +11,7 @@ from graspflow.fit.calibration import calibrate
 from graspflow.fit.config import CalibrationSettings
 from graspflow.fit.ekf import predict, smooth, update
 from graspflow.fit.evaluate import angle_errors_deg, rmse_deg
-from graspflow.hand.model import LENGTH_SEGMENTS, HandGeometry, HandModel, limits_tree
+from graspflow.hand.model import LENGTH_SEGMENTS, HandGeometry, HandModel, human_tree
 from graspflow.io.artifacts import read_table
 from graspflow.io.layouts import load_layout
 from stages.main import app
@@ -27,7 +27,7 @@ def model():
 
 
 def _random_posture(rng, n=32):
-    lower, upper = limits_tree()
+    lower, upper = human_tree().bounds()
     q = np.r_[rng.normal(0, 0.05, 3), rng.normal(0, 0.5, 3), np.zeros(n - 6)]
     q[6:] = rng.uniform(lower[6:], upper[6:])
     return q
@@ -190,13 +190,12 @@ def test_lab_fit_accuracy_and_outputs(lab_fits):
     assert rmse_deg(errors) < 5.0
     residuals = fitted["residuals"].drop(columns=["subject", "session", "trial", "frame", "time_s"]).to_numpy()
     assert np.sqrt(np.nanmean(residuals**2)) < 0.0015  # <= 1.5 mm RMS
-    lower, upper = limits_tree()
+    lower, upper = human_tree().bounds()
     from graspflow.hand.joints import GABICCINI26
-    from graspflow.hand.model import tree_index
 
     values = angles[list(GABICCINI26)].to_numpy()
-    assert np.all(values >= lower[tree_index(GABICCINI26)] - 1e-9) and np.all(
-        values <= upper[tree_index(GABICCINI26)] + 1e-9
+    assert np.all(values >= lower[human_tree().index(GABICCINI26)] - 1e-9) and np.all(
+        values <= upper[human_tree().index(GABICCINI26)] + 1e-9
     )
     assert (angles[[f"{j}_sd" for j in GABICCINI26]].to_numpy() > 0).all()
     calibration = fitted["calibration"]
@@ -263,7 +262,7 @@ fit: {{}}
 def _model_recording(model, n_frames, rate_hz, seed=0):
     """Markers made by the model itself along a smooth movement, with 0.5 mm noise and 3 % gaps."""
     rng = np.random.default_rng(seed)
-    lower, upper = limits_tree()
+    lower, upper = human_tree().bounds()
     t = np.arange(n_frames)[:, None] / rate_hz
     q = np.zeros((n_frames, 32))
     q[:, 6:] = (lower[6:] + upper[6:]) / 2 + (upper[6:] - lower[6:]) / 4 * np.sin(
@@ -320,7 +319,6 @@ def test_mjcf_export_reproduces_the_kinematics():
     import mujoco
 
     from graspflow.hand.mjcf import to_mjcf
-    from graspflow.hand.model import TREE
 
     layout, _ = load_layout("lab27")
     model = HandModel.create(layout)
@@ -333,12 +331,12 @@ def test_mjcf_export_reproduces_the_kinematics():
 
     for _ in range(3):
         q = _random_posture(rng)
-        for k, name in enumerate(TREE):
+        for k, name in enumerate(human_tree().joints):
             data.qpos[mj.jnt_qposadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q[k]
         mujoco.mj_kinematics(mj, data)
         rot, pos = np.empty((32, 3, 3)), np.empty((32, 3))
         joint_frames(q, parent, kind, axis, fixed, rot, pos)
-        for k, name in enumerate(TREE):
+        for k, name in enumerate(human_tree().joints):
             b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, name)
             np.testing.assert_allclose(data.xpos[b], pos[k], atol=1e-9)
             np.testing.assert_allclose(data.xmat[b].reshape(3, 3), rot[k], atol=1e-9)

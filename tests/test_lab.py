@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26, ICUB9
-from graspflow.hand.limits import limit_arrays
 from graspflow.io.artifacts import read_provenance, read_table
 from graspflow.io.c3d import read_c3d
 from graspflow.io.contactpose import find_annotation_files, read_contactpose_annotation, read_contactpose_index
@@ -70,11 +70,11 @@ def test_markers_on_one_rigid_segment_keep_their_distance(lab):
 
 def test_true_angles_stay_inside_the_joint_limits(lab):
     cfg, _ = lab
-    lower, upper = limit_arrays(GABICCINI26)
+    lower, upper = human_limits(GABICCINI26)
     truth = read_table(cfg.out_dir / "mocap" / "truth_angles.parquet")[list(GABICCINI26)].to_numpy()
     assert np.all(truth >= lower - 1e-12) and np.all(truth <= upper + 1e-12)
     cp = read_table(cfg.out_dir / "contactpose" / "truth_angles.parquet")
-    lower23, upper23 = limit_arrays(CONTACTPOSE23)
+    lower23, upper23 = human_limits(CONTACTPOSE23)
     values = cp[list(CONTACTPOSE23)].to_numpy()
     assert np.all(values >= lower23 - 1e-12) and np.all(values <= upper23 + 1e-12)
     # ...and they move: the grasps span tens of degrees, not a fixed posture.

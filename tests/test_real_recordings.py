@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26, ICUB9, OPENPOSE21
-from graspflow.hand.limits import limit_arrays
 from graspflow.io.artifacts import read_table
 from graspflow.io.contactpose import (
     find_annotation_files,
@@ -141,7 +141,7 @@ fit:
     rms_mm = {m: float(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) * 1000) for m in markers}
     # Measured 0.4-2.5 mm per marker (ring tip the largest); the target is 3 mm on the finger markers.
     assert max(rms_mm.values()) < 3.0 and np.mean(list(rms_mm.values())) < 1.5
-    lower, upper = limit_arrays(GABICCINI26)
+    lower, upper = human_limits(GABICCINI26)
     fitted = angles[list(GABICCINI26)].to_numpy()
     assert ((fitted >= lower - 1e-9) & (fitted <= upper + 1e-9)).all()  # no joint outside its limits
     keypoints = read_table(out / "keypoint_angles.parquet")

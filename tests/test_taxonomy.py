@@ -418,13 +418,13 @@ def test_movement_postures_takes_n_frames_per_trial_and_skips_references():
 
 # --- references ---------------------------------------------------------------------------------------
 def test_cutkosky_references_load_inside_the_joint_limits():
-    from graspflow.hand.limits import limit_arrays
+    from graspflow.hand.joint_sets import human_limits
 
     refs = load_references("cutkosky1989")
     names = [e.name for e in refs.entries]
     for expected in ("large_diameter", "medium_wrap", "tripod", "lateral_pinch", "thumb_index", "power_sphere"):
         assert expected in names
-    lower, upper = limit_arrays(INNER_HAND_JOINTS)
+    lower, upper = human_limits(INNER_HAND_JOINTS)
     matrix = refs.matrix()
     assert matrix.shape == (len(names), 24)
     assert np.all(matrix >= lower - 1e-9) and np.all(matrix <= upper + 1e-9)

@@ -19,8 +19,8 @@ from graspflow.decompose.synergies import (
 )
 from graspflow.decompose.temporal import merge_demonstrations, preprocess, rmse_by_primitives
 from graspflow.errors import InputError
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import CONTACTPOSE23, INNER_HAND_JOINTS, all_known_joints
-from graspflow.hand.limits import limit_arrays
 from graspflow.io.artifacts import Column, Table
 from graspflow.postures import movement_postures
 
@@ -74,7 +74,7 @@ def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: Deco
 
 
 def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConfig, seed: int) -> DecomposeResult:
-    lower, upper = limit_arrays(joints)
+    lower, upper = human_limits(joints)
     result = DecomposeResult(joints=joints)
     for method in cfg.methods:
         k = cfg.components

@@ -20,7 +20,7 @@ from scipy.sparse import coo_matrix
 from graspflow.fit.config import CalibrationSettings
 from graspflow.fit.ik import initial_posture, kabsch
 from graspflow.hand import kinematics as kin
-from graspflow.hand.model import HandGeometry, HandModel, limits_tree
+from graspflow.hand.model import HandGeometry, HandModel
 
 
 @dataclass
@@ -36,7 +36,7 @@ class Calibration:
     per_marker_rms_m: np.ndarray  # (n_points,)
 
     def apply(self, model: HandModel) -> HandModel:
-        return HandModel(self.geometry, model.layout, self.offsets.copy(), self.sta.copy())
+        return HandModel(self.geometry, model.layout, self.offsets.copy(), self.sta.copy(), model.tree)
 
 
 def select_calibration_frames(
@@ -106,7 +106,7 @@ def calibrate(
     seen = np.isfinite(data).all(axis=2)
     observed = np.nan_to_num(data)
     q_all = start.copy()
-    lower_q, upper_q = limits_tree()
+    lower_q, upper_q = model.tree.bounds()
     length_scale = model.geometry.prior_sd(length_prior)
 
     def unpack(x):

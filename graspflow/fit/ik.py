@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from graspflow.hand.model import ROOT_JOINTS, HandModel, limits_tree
+from graspflow.hand.model import HandModel
 
 
 def kabsch(model_points: np.ndarray, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -60,10 +60,10 @@ def solve_posture(
     arrays = arrays or model.arrays()
     seen = np.isfinite(observed).all(axis=1)
     rows = np.repeat(seen, 3)
-    lower, upper = limits_tree()
+    lower, upper = model.tree.bounds()
     q = q_start.copy()
     prior = q_start[free] if prior is None else prior[free]
-    weight = np.where(np.isin(free, np.arange(len(ROOT_JOINTS))), 0.0, 1.0 / prior_sd)
+    weight = np.where(np.isin(free, np.arange(len(model.tree.root_joints))), 0.0, 1.0 / prior_sd)
 
     def residual(x):
         q[free] = x

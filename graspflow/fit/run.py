@@ -17,7 +17,7 @@ from graspflow.fit.calibration import Calibration, calibrate, select_calibration
 from graspflow.fit.config import DaskExecutor, FitConfig
 from graspflow.fit.tracking import TrialFit, fit_trial
 from graspflow.hand.joints import GABICCINI26
-from graspflow.hand.model import TREE, HandModel, PointLayout, tree_index
+from graspflow.hand.model import HandModel, KinematicTree, PointLayout, human_tree
 from graspflow.io.artifacts import Column, Table
 from graspflow.io.layouts import load_layout
 
@@ -47,11 +47,10 @@ def _layout_for(config: FitConfig, marker_names: list[str]) -> tuple[PointLayout
     return layout.select(used), root
 
 
-def _free_joints(root: str) -> tuple[np.ndarray, np.ndarray]:
+def _free_joints(tree: KinematicTree, root: str) -> tuple[np.ndarray, np.ndarray]:
     """Free joints (tree indices) and the values of locked ones: without forearm markers, no wrist."""
-    locked = {"wrist_flex", "wrist_dev"} if root == "palm" else set()
-    free = np.array([k for k, name in enumerate(TREE) if name not in locked])
-    return free, np.zeros(len(TREE))
+    locked = ("wrist_flex", "wrist_dev") if root == "palm" else ()
+    return tree.free_except(locked), np.zeros(len(tree))
 
 
 def _positions(markers: pd.DataFrame, names: list[str]) -> np.ndarray:
@@ -92,7 +91,8 @@ def fit_markers(
     """Calibrate per subject and identify every trial's movement with the EKF."""
     marker_names = [c[:-2] for c in markers.columns if c.endswith("_x")]
     layout, root = _layout_for(config, marker_names)
-    free, q_locked = _free_joints(root)
+    tree = human_tree()
+    free, q_locked = _free_joints(tree, root)
     rest = q_locked.copy()
     settings = config.filter
     trial_rows = trials.set_index(IDENTITY).sort_index()
@@ -148,7 +148,7 @@ def fit_markers(
     if not fits:
         raise InputError("no trials to fit (all are reference trials?)")
     models = {subject: cal.apply(HandModel.create(layout)) for subject, cal in calibrations.items()}
-    return FitResult(_tables(layout, keys, fits, calibrations), summary + _fit_summary(fits), models)
+    return FitResult(_tables(tree, layout, keys, fits, calibrations), summary + _fit_summary(fits), models)
 
 
 def _fit_summary(fits: list[TrialFit]) -> list[str]:
@@ -162,8 +162,8 @@ def _fit_summary(fits: list[TrialFit]) -> list[str]:
     ]
 
 
-def _tables(layout, keys, fits, calibrations) -> dict[str, Table]:
-    joints = tree_index(GABICCINI26)
+def _tables(tree: KinematicTree, layout, keys, fits, calibrations) -> dict[str, Table]:
+    joints = tree.index(GABICCINI26)
     angle_parts, residual_parts = [], []
     for (subject, session, trial, rows), fit in zip(keys, fits, strict=True):
         ids = {

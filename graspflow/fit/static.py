@@ -20,7 +20,7 @@ from graspflow.fit.config import CalibrationSettings
 from graspflow.fit.ik import initial_posture
 from graspflow.hand.joints import CONTACTPOSE23, OPENPOSE21
 from graspflow.hand.keypoints import keypoint_layout
-from graspflow.hand.model import CONTACTPOSE23_LOCKED, TREE, HandGeometry, HandModel, tree_index
+from graspflow.hand.model import CONTACTPOSE23_LOCKED, HandGeometry, HandModel
 from graspflow.io.artifacts import Column, Table
 
 KEYPOINT_TABLES = ("keypoint_angles", "keypoint_residuals")
@@ -40,37 +40,42 @@ def _hand_points(keypoints: pd.DataFrame) -> np.ndarray:
     return points
 
 
-_ALL_FREE = np.array([k for k, n in enumerate(TREE) if n not in ("wrist_flex", "wrist_dev")])
-_LOCKED_FREE = np.array([k for k, n in enumerate(TREE) if n not in CONTACTPOSE23_LOCKED])
-_ROT = TREE.index("thumb_cmc_rot")
+# ContactPose hands have no forearm: the wrist is locked; contactpose23 also holds the thumb CMC rotation.
+_NO_WRIST = ("wrist_flex", "wrist_dev")
+
+
+def _rotation_index(model: HandModel) -> int:
+    return int(model.tree.index(["thumb_cmc_rot"])[0])
 
 
 def _calibrate_participant(points: np.ndarray, frames: int, max_nfev: int) -> tuple[HandModel, np.ndarray]:
     """Bones of one participant from their hands, and a first posture per hand (thumb rotation free)."""
     geometry = HandGeometry.nominal()
     start = HandModel.create(keypoint_layout(geometry), geometry)
+    free, rest = start.tree.free_except(_NO_WRIST), np.zeros(len(start.tree))
     chosen = np.arange(len(points))[:: max(1, len(points) // frames)][:frames]
     calibration = calibrate(
         start,
         points,
         chosen,
-        _ALL_FREE,
-        np.zeros(len(TREE)),
+        free,
+        rest,
         settings=CalibrationSettings(
             frames=frames, soft_tissue=False, max_nfev=max_nfev, marker_sd_mm=3.0, offset_prior_mm=(5.0, 0.2, 0.2)
         ),
     )
     model = calibration.apply(start)
-    return model, np.array([initial_posture(model, p, _ALL_FREE, np.zeros(len(TREE)))[0] for p in points])
+    return model, np.array([initial_posture(model, p, free, rest)[0] for p in points])
 
 
 def _final_postures(model: HandModel, points: np.ndarray, first: np.ndarray, rotation: float):
     """Postures with the thumb rotation held at ``rotation``, and each keypoint's residual."""
     postures, errors = [], []
+    free = model.tree.free_except(CONTACTPOSE23_LOCKED)
     for p, start in zip(points, first, strict=True):
         q0 = start.copy()
-        q0[_ROT] = rotation
-        q, _ = initial_posture(model, p, _LOCKED_FREE, q0)
+        q0[_rotation_index(model)] = rotation
+        q, _ = initial_posture(model, p, free, q0)
         postures.append(q)
         errors.append(np.linalg.norm(model.points(q)[0] - p, axis=1))
     return np.array(postures), np.array(errors)
@@ -86,13 +91,13 @@ def fit_keypoints(
     groups = [np.flatnonzero(keypoints.index.isin(rows.index)) for _, rows in keypoints.groupby("subject", sort=False)]
     run = Parallel(n_jobs=workers)
     first = run(delayed(_calibrate_participant)(points[g], frames_per_participant, max_nfev) for g in groups)
-    mean_rotation = float(np.mean(np.concatenate([q[:, _ROT] for _, q in first])))
+    mean_rotation = float(np.mean(np.concatenate([q[:, _rotation_index(m)] for m, q in first])))
     final = run(
         delayed(_final_postures)(model, points[g], q, mean_rotation)
         for (model, q), g in zip(first, groups, strict=True)
     )
     angle_rows, residual_rows = [], []
-    joints = tree_index(CONTACTPOSE23)
+    joints = first[0][0].tree.index(CONTACTPOSE23)
     for g, (postures, errors) in zip(groups, final, strict=True):
         for i, q, e in zip(g, postures, errors, strict=True):
             ids = keypoints.iloc[i][["subject", "session", "trial", "frame", "hand"]].to_dict()

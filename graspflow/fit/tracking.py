@@ -11,7 +11,7 @@ import numpy as np
 from graspflow.fit import ekf
 from graspflow.fit.config import FilterConfig
 from graspflow.fit.ik import initial_posture
-from graspflow.hand.model import HandModel, limits_tree
+from graspflow.hand.model import HandModel
 
 
 @dataclass
@@ -41,7 +41,7 @@ def fit_trial(
     dt = 1.0 / rate_hz
     visible = np.isfinite(positions).all(axis=2)
     Z = np.nan_to_num(positions)
-    lower, upper = limits_tree()
+    lower, upper = model.tree.bounds()
     lower, upper = lower[free], upper[free]
     accel = settings.accel_variance(free)
     rigid = np.array(model.layout.rigid_root)

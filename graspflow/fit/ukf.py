@@ -15,7 +15,7 @@ from graspflow.fit.config import FilterConfig
 from graspflow.fit.ekf import project_to_limits
 from graspflow.fit.tracking import TrialFit, _initial_state
 from graspflow.hand import kinematics as kin
-from graspflow.hand.model import HandModel, limits_tree
+from graspflow.hand.model import HandModel
 
 
 def fit_trial_ukf(
@@ -29,7 +29,7 @@ def fit_trial_ukf(
     parent, kind, axis, fixed, seg, offset, sta_joint, sta, _ = model.arrays()
     T, n_points, _ = positions.shape
     n, dt = len(free), 1.0 / rate_hz
-    lower, upper = limits_tree()
+    lower, upper = model.tree.bounds()
     lower, upper = lower[free], upper[free]
     q_full = q_locked.astype(np.float64).copy()
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from graspflow.hand.joints import GABICCINI26, OPENPOSE21
 from graspflow.hand.keypoints import keypoint_layout
-from graspflow.hand.model import TREE, HandGeometry, HandModel, tree_index
+from graspflow.hand.model import HandGeometry, HandModel
 
 # Bones between OpenPose-21 keypoints: wrist to each digit's base, then along each digit.
 _BONES = [(0, base) for base in (1, 5, 9, 13, 17)] + [
@@ -21,8 +21,8 @@ def hand_keypoints(postures: np.ndarray, joint_names=GABICCINI26, geometry: Hand
     postures = np.atleast_2d(np.asarray(postures, dtype=float))
     geometry = geometry or HandGeometry.nominal()
     model = HandModel.create(keypoint_layout(geometry), geometry)
-    q = np.zeros((len(postures), len(TREE)))
-    q[:, tree_index(list(joint_names))] = postures
+    q = np.zeros((len(postures), len(model.tree)))
+    q[:, model.tree.index(list(joint_names))] = postures
     return model.points(q)
 
 

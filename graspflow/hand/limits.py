@@ -1,4 +1,5 @@
-"""Anatomical joint limits in radians, shared by the lab, the fit and the decompositions.
+"""Anatomical joint limits of the human hand, the data behind the ``gabiccini26`` joint set
+(:mod:`graspflow.hand.joint_sets`), shared by the lab, the fit and the decompositions.
 
 Sources: seed 001 Table I for the four fingers (MCP abduction -15..15 deg, MCP flexion 0..90,
 PIP 0..90, DIP 0..110) and its text for the thumb (CMC flexion and abduction and IP flexion 0..90,
@@ -44,10 +45,3 @@ LIMITS_DEG: dict[str, tuple[float, float]] = {
 assert set(LIMITS_DEG) == set(GABICCINI26)
 
 LIMITS_RAD: dict[str, tuple[float, float]] = {k: (lo * _DEG, hi * _DEG) for k, (lo, hi) in LIMITS_DEG.items()}
-
-
-def limit_arrays(joints: tuple[str, ...] | list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper limits (radians) for ``joints`` in that order."""
-    lower = np.array([LIMITS_RAD[j][0] for j in joints])
-    upper = np.array([LIMITS_RAD[j][1] for j in joints])
-    return lower, upper

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graspflow.hand.model import LENGTH_SEGMENTS, SEGMENT_JOINT, TREE, HandModel, limits_tree
+from graspflow.hand.model import LENGTH_SEGMENTS, SEGMENT_JOINT, HandModel
 
 _RADIUS = {"proximal": 0.009, "middle": 0.008, "distal": 0.007, "metacarpal": 0.010}
 
@@ -26,15 +26,16 @@ def _quat(rotation: np.ndarray) -> np.ndarray:
 def to_mjcf(model: HandModel, *, name: str = "graspflow_hand") -> str:
     """MJCF text of the hand: root slides and hinges, then the 26 joints, capsules on every segment."""
     parent, kind, axis, fixed, *_ = model.arrays()
-    lower, upper = limits_tree()
+    joints = model.tree.joints
+    lower, upper = model.tree.bounds()
     segment_of_joint = {j: s for s, j in SEGMENT_JOINT.items()}
-    children: dict[int, list[int]] = {k: [] for k in range(-1, len(TREE))}
+    children: dict[int, list[int]] = {k: [] for k in range(-1, len(joints))}
     for j, p in enumerate(parent):
         children[int(p)].append(j)
     g = model.geometry
 
     def geoms(j: int) -> str:
-        segment = segment_of_joint.get(TREE[j])
+        segment = segment_of_joint.get(joints[j])
         if segment is None:
             return ""
         if segment == "palm":
@@ -75,8 +76,8 @@ def to_mjcf(model: HandModel, *, name: str = "graspflow_hand") -> str:
         # A body that only carries a joint of a multi-axis articulation gets a tiny inertia of its own.
         shape = geoms(j) or '<inertial pos="0 0 0" mass="0.0005" diaginertia="1e-8 1e-8 1e-8"/>'
         return (
-            f'{pad}<body name="{TREE[j]}" pos="{_fmt(fixed[j, :3, 3])}" quat="{_fmt(_quat(fixed[j, :3, :3]))}">\n'
-            f'{pad}  <joint name="{TREE[j]}" type="{joint_type}" axis="{_fmt(axis[j])}"{limit}/>\n'
+            f'{pad}<body name="{joints[j]}" pos="{_fmt(fixed[j, :3, 3])}" quat="{_fmt(_quat(fixed[j, :3, :3]))}">\n'
+            f'{pad}  <joint name="{joints[j]}" type="{joint_type}" axis="{_fmt(axis[j])}"{limit}/>\n'
             f"{pad}  {shape}\n{inner}{pad}</body>\n"
         )
 

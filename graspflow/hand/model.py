@@ -11,12 +11,13 @@ lab's anatomy (its own proportions, untilted nominal axes, its own soft-tissue m
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cache
 
 import numpy as np
 
 from graspflow.hand import kinematics as kin
-from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26
-from graspflow.hand.limits import LIMITS_RAD
+from graspflow.hand.joint_sets import JointSet, joint_set
+from graspflow.hand.joints import CONTACTPOSE23
 
 ROOT_JOINTS: tuple[str, ...] = ("root_tx", "root_ty", "root_tz", "root_rz", "root_ry", "root_rx")
 FINGERS = ("index", "middle", "ring", "little")
@@ -29,15 +30,50 @@ def _chain(digit: str) -> tuple[str, ...]:
 
 
 THUMB_CHAIN = ("thumb_cmc_flex", "thumb_cmc_abd", "thumb_cmc_rot", "thumb_mcp_abd", "thumb_mcp_flex", "thumb_ip_flex")
-# Joints in tree order: every parent before its children.
-TREE: tuple[str, ...] = (
-    *ROOT_JOINTS,
-    "wrist_flex",
-    "wrist_dev",
-    *THUMB_CHAIN,
-    *(j for d in FINGERS for j in _chain(d)),
-)
-assert sorted(TREE[6:]) == sorted(GABICCINI26)
+
+
+@dataclass(frozen=True, eq=False)
+class KinematicTree:
+    """The joints of a hand model in tree order (every parent before its children): the free pose of its
+    root first, then the joints of its joint set, which carries their limits."""
+
+    name: str
+    joints: tuple[str, ...]
+    root_joints: tuple[str, ...]
+    joint_set: JointSet
+
+    def __post_init__(self) -> None:
+        if self.joints[: len(self.root_joints)] != self.root_joints:
+            raise ValueError(f"tree {self.name}: the root pose must come first")
+        if sorted(self.joints[len(self.root_joints) :]) != sorted(self.joint_set.joints):
+            raise ValueError(f"tree {self.name}: its joints are not those of {self.joint_set.name}")
+
+    def __len__(self) -> int:
+        return len(self.joints)
+
+    def index(self, names) -> np.ndarray:
+        position = {name: k for k, name in enumerate(self.joints)}
+        return np.array([position[n] for n in names], dtype=np.int64)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds in tree order (the root pose unbounded)."""
+        lower = np.full(len(self.joints), -np.inf)
+        upper = np.full(len(self.joints), np.inf)
+        k = self.index(self.joint_set.joints)
+        lower[k], upper[k] = self.joint_set.limits()
+        return lower, upper
+
+    def free_except(self, locked) -> np.ndarray:
+        """Tree indices of every joint but ``locked``."""
+        return np.array([k for k, name in enumerate(self.joints) if name not in set(locked)], dtype=np.int64)
+
+
+@cache
+def human_tree() -> KinematicTree:
+    """The fit's human hand: the 6-DoF palm pose, then the 26 ``gabiccini26`` joints."""
+    joints = (*ROOT_JOINTS, "wrist_flex", "wrist_dev", *THUMB_CHAIN, *(j for d in FINGERS for j in _chain(d)))
+    return KinematicTree("human32", joints, ROOT_JOINTS, joint_set("gabiccini26"))
+
 
 # Segment name -> the joint whose frame it moves with.
 SEGMENT_JOINT: dict[str, str] = {
@@ -196,6 +232,7 @@ class HandModel:
     layout: PointLayout
     offsets: np.ndarray  # (n_points, 3) current marker offsets (calibrated)
     sta: np.ndarray  # (n_points, 4) soft-tissue coefficients (zero = no compensation)
+    tree: KinematicTree = field(default_factory=human_tree)
 
     @classmethod
     def create(cls, layout: PointLayout, geometry: HandGeometry | None = None) -> HandModel:
@@ -203,13 +240,13 @@ class HandModel:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        return TREE
+        return self.tree.joints
 
     def arrays(self):
         """(parent, kind, axis, fixed, seg, offset, sta_joint, sta, ancestors) for the compiled kernels."""
         g = self.geometry
-        index = {name: k for k, name in enumerate(TREE)}
-        n = len(TREE)
+        index = {name: k for k, name in enumerate(self.tree.joints)}
+        n = len(self.tree)
         parent = np.full(n, -1, dtype=np.int64)
         kind = np.zeros(n, dtype=np.int64)
         axis = np.zeros((n, 3))
@@ -263,20 +300,5 @@ class HandModel:
         return kin.points_and_jacobian(q_tree, *a)
 
 
-# --- joint order bookkeeping ---------------------------------------------------------------------
-def tree_index(names) -> np.ndarray:
-    return np.array([TREE.index(n) for n in names])
-
-
-def limits_tree() -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper bounds in tree order (palm pose unbounded)."""
-    lower = np.full(len(TREE), -np.inf)
-    upper = np.full(len(TREE), np.inf)
-    for k, name in enumerate(TREE):
-        if name in LIMITS_RAD:
-            lower[k], upper[k] = LIMITS_RAD[name]
-    return lower, upper
-
-
 CONTACTPOSE23_LOCKED = ("wrist_flex", "wrist_dev", "thumb_cmc_rot")
-assert set(TREE[6:]) - set(CONTACTPOSE23_LOCKED) == set(CONTACTPOSE23)
+assert set(human_tree().joints[6:]) - set(CONTACTPOSE23_LOCKED) == set(CONTACTPOSE23)

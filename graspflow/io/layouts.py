@@ -10,7 +10,7 @@ import numpy as np
 import yaml
 
 from graspflow.errors import ConfigError
-from graspflow.hand.model import SEGMENTS, TREE, PointLayout
+from graspflow.hand.model import SEGMENTS, PointLayout, human_tree
 
 BUILT_IN = ("lab27", "dfki_qualisys13")
 
@@ -46,7 +46,7 @@ def load_layout(name_or_path: str | Path) -> tuple[PointLayout, str]:
                 hint=f"did you mean '{close[0]}'?" if close else f"segments: {', '.join(SEGMENTS)}",
             )
         joint = m.get("sta_joint")
-        if joint is not None and joint not in TREE:
+        if joint is not None and joint not in human_tree().joints:
             raise ConfigError(f"{where}: unknown sta_joint '{joint}'")
         offset = np.asarray(m.get("offset", [0, 0, 0]), dtype=float)
         if offset.shape != (3,):

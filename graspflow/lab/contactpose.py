@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26
-from graspflow.hand.limits import limit_arrays
 from graspflow.lab.anatomy import forward_kinematics, keypoints_openpose21, rotation_matrices, sample_hand
 from graspflow.lab.config import ContactPoseLab
 from graspflow.lab.grasp_types import grasp_type
@@ -68,7 +68,7 @@ def simulate_contactpose(
     cfg: ContactPoseLab, rng: np.random.Generator
 ) -> tuple[list[ContactPoseGraspSample], pd.DataFrame]:
     """All grasps (about ``missing_fraction`` of participant x object x intent left out) and their truth."""
-    lower, upper = limit_arrays(GABICCINI26)
+    lower, upper = human_limits(GABICCINI26)
     thumb_rot = GABICCINI26.index("thumb_cmc_rot")
     objects = CONTACTPOSE_OBJECTS[: cfg.objects]
     grasps, truth = [], []

@@ -24,8 +24,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import least_squares
 
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26
-from graspflow.hand.limits import limit_arrays
 
 _INDEX = {name: k for k, name in enumerate(GABICCINI26)}
 
@@ -85,7 +85,7 @@ class GraspType:
 
     def posture(self, coords: np.ndarray) -> np.ndarray:
         """Postures (n, 26) at family coordinates (n, dim), clipped to the joint limits."""
-        lower, upper = limit_arrays(GABICCINI26)
+        lower, upper = human_limits(GABICCINI26)
         return np.clip(self.base + np.atleast_2d(coords) @ self.directions, lower, upper)
 
 
@@ -346,7 +346,7 @@ def _solve_thumb(hand, posture: np.ndarray, target, gap_m: float) -> np.ndarray:
     """Thumb joints that put the thumb tip ``gap_m`` (+ pads) from ``target``, closest to ``posture``."""
     from graspflow.lab.anatomy import forward_kinematics, keypoints_openpose21
 
-    lower, upper = limit_arrays(GABICCINI26)
+    lower, upper = human_limits(GABICCINI26)
     thumb = [_INDEX[j] for j in _THUMB]
 
     def residual(x):

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26
-from graspflow.hand.limits import limit_arrays
 from graspflow.lab.anatomy import LabHand, forward_kinematics, rotation_matrices, sample_hand
 from graspflow.lab.config import MocapLab
 from graspflow.lab.grasp_types import OBJECTS, REST, LabObject, family_coordinates, grasp_type
@@ -87,7 +87,7 @@ def simulate_session(
     subject: Subject, session: int, objects: tuple[LabObject, ...], cfg: MocapLab, rng: np.random.Generator
 ) -> MocapSession:
     markers = lab_marker_layout(subject.hand)
-    lower, upper = limit_arrays(GABICCINI26)
+    lower, upper = human_limits(GABICCINI26)
     session_offset = np.deg2rad(rng.normal(0.0, 1.0, len(GABICCINI26)))
     rest = np.clip(REST + 0.5 * subject.posture_offset + session_offset, lower, upper)
     n_per = round(cfg.interval_s * cfg.rate_hz)

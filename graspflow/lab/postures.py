@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26, INNER_HAND_JOINTS
-from graspflow.hand.limits import limit_arrays
 from graspflow.lab.grasp_types import OBJECTS, family_coordinates, grasp_type
 from graspflow.lab.mocap import PRESHAPE_OPENING
 from graspflow.lab.movement import minimum_jerk
@@ -26,7 +26,7 @@ def closing_postures(
     jitter_deg: float = 0.3,
 ) -> pd.DataFrame:
     """``movements`` x ``frames`` postures: ``movement``, ``step``, ``label`` and the 24 inner-hand joints."""
-    lower, upper = limit_arrays(GABICCINI26)
+    lower, upper = human_limits(GABICCINI26)
     inner = [GABICCINI26.index(j) for j in INNER_HAND_JOINTS]
     s = minimum_jerk(np.linspace(0.0, 1.0, frames))[:, None]
     offset = np.deg2rad(rng.normal(0.0, 3.0, len(GABICCINI26)))  # one subject
