@@ -58,19 +58,21 @@ def _marker_never_seen(tmp):
     return "kind: qualisys_tsv", "bad.tsv", r"bad\.tsv: marker hand_right is missing \(NaN\) in every frame"
 
 
-def _tsv_time_backwards(tmp):
+def _tsv_with_time(tmp, frame: int, copied_from: int) -> None:
+    """A Qualisys export whose time stamp at ``frame`` repeats the one at ``copied_from``."""
     labels, xyz = hand_markers()
     time = np.arange(len(xyz)) / 100.0
-    time[120] = time[118]
+    time[frame] = time[copied_from]
     write_qualisys_tsv(tmp / "bad.tsv", labels, xyz, time=time)
+
+
+def _tsv_time_backwards(tmp):
+    _tsv_with_time(tmp, 120, 118)
     return "kind: qualisys_tsv", "bad.tsv", r"bad\.tsv: non-monotonic time stamp at frame 120"
 
 
 def _tsv_time_duplicate(tmp):
-    labels, xyz = hand_markers()
-    time = np.arange(len(xyz)) / 100.0
-    time[51] = time[50]
-    write_qualisys_tsv(tmp / "bad.tsv", labels, xyz, time=time)
+    _tsv_with_time(tmp, 51, 50)
     return "kind: qualisys_tsv", "bad.tsv", r"bad\.tsv: duplicate time stamp at frame 51"
 
 

@@ -55,6 +55,7 @@ def test_a_new_stage_is_ordered_by_its_inputs_hashed_and_skipped(project):
     assert set(provenance["files"]) == {"figures/bars.png", "notes/scale.txt"}
     record = read_commit(toy)
     assert set(record["outputs"]) == {"counts.parquet", "figures/bars.png", "notes/scale.txt"}
+    assert record["summary"] == ["1 trials"]
     again = _run(project / "c.yaml")
     assert not again["ingest"].ran and not again["toy"].ran
     _config(project, toy="{scale: 2}")

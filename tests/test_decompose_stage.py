@@ -171,3 +171,20 @@ decompose:
         "error: decompose: temporal: subject 'g' records 1 joint(s) in every frame; temporal synergies need at least 2"
     )
     assert not (tmp_path / "run" / "decompose").exists() or not any((tmp_path / "run" / "decompose").glob("*.parquet"))
+
+
+def test_the_seed_reaches_nmf_sc_and_the_same_seed_gives_identical_artifacts(project, runner, tmp_path):
+    root, _ = project
+    section = "  methods: [nmfsc]\n  components: 3\n  postures: {selection: final}"
+    frames = {}
+    for name, seed in (("a", 0), ("b", 0), ("c", 1)):
+        folder = tmp_path / name
+        folder.mkdir()
+        config = _glove_config(root, folder, section)
+        config.write_text(f"seed: {seed}\n" + config.read_text())
+        result = runner.invoke(app, ["run", str(config), "--quiet"])
+        assert result.exit_code == 0, result.stderr
+        frames[name] = read_table(folder / "run" / "decompose" / "synergies.parquet")
+    pd.testing.assert_frame_equal(frames["a"], frames["b"])
+    joints = [j for j in INNER_HAND_JOINTS if j in frames["a"].columns]
+    assert not np.allclose(frames["a"][joints].to_numpy(), frames["c"][joints].to_numpy())

@@ -174,24 +174,25 @@ def test_joint_angle_tables_in_degrees_become_radians(tmp_path, runner, fmt):
         assert set(trials["label"]) == {"power"}
 
 
-def test_joint_angle_table_with_unknown_joint_name(tmp_path, runner):
-    pd.DataFrame({"a": [1.0, 2.0]}).to_csv(tmp_path / "g.csv", index=False)
+@pytest.mark.parametrize(
+    ("values", "units", "joint", "message"),
+    [
+        (
+            [1.0, 2.0],
+            "deg",
+            "index_mpc_flex",
+            "'index_mpc_flex' is not a graspflow joint name (hint: did you mean 'index_mcp_flex'?)",
+        ),
+        ([10.0, 85.0], "rad", "index_mcp_flex", "are degrees declared as radians?"),
+    ],
+    ids=["unknown_joint_name", "degrees_declared_as_radians"],
+)
+def test_joint_angle_table_mistakes_are_one_line(tmp_path, runner, values, units, joint, message):
+    pd.DataFrame({"a": values}).to_csv(tmp_path / "g.csv", index=False)
     config = tmp_path / "c.yaml"
     config.write_text(
         f"run_dir: {tmp_path}/run\ningest:\n  sources:\n"
-        "    - {kind: joint_angles, path: g.csv, units: deg, columns: {a: index_mpc_flex}}\n"
+        f"    - {{kind: joint_angles, path: g.csv, units: {units}, columns: {{a: {joint}}}}}\n"
     )
     result = runner.invoke(app, ["run", str(config)])
-    assert result.exit_code == 2
-    assert "'index_mpc_flex' is not a graspflow joint name (hint: did you mean 'index_mcp_flex'?)" in result.stderr
-
-
-def test_degrees_declared_as_radians(tmp_path, runner):
-    pd.DataFrame({"a": [10.0, 85.0]}).to_csv(tmp_path / "g.csv", index=False)
-    config = tmp_path / "c.yaml"
-    config.write_text(
-        f"run_dir: {tmp_path}/run\ningest:\n  sources:\n"
-        "    - {kind: joint_angles, path: g.csv, units: rad, columns: {a: index_mcp_flex}}\n"
-    )
-    result = runner.invoke(app, ["run", str(config)])
-    assert result.exit_code == 2 and "are degrees declared as radians?" in result.stderr
+    assert result.exit_code == 2 and message in result.stderr

@@ -7,7 +7,8 @@ leaves the previous outputs byte-identical. Outputs of the previous commit that 
 produces are removed, so a folder always holds one consistent set.
 
 The commit record ``graspflow-commit.json`` is the stage's index, as ``dvc.lock`` is DVC's: code
-version, config hash, the sha256 of every input and of every output. Staleness reads it first.
+version, config hash, the sha256 of every input and of every output, and the stage's summary lines.
+Staleness reads it first.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import json
 import os
 import secrets
 import shutil
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
@@ -87,11 +88,14 @@ def read_commit(folder: str | Path) -> dict[str, Any] | None:
         raise ArtifactError(f"{path}: unreadable commit record ({exc})") from exc
 
 
-def commit(staging: Staging, tables: Mapping[str, Table], provenance: Provenance) -> dict[str, Any]:
+def commit(
+    staging: Staging, tables: Mapping[str, Table], provenance: Provenance, summary: Sequence[str] = ()
+) -> dict[str, Any]:
     """Publish ``tables`` and every file in ``staging`` at once; returns the commit record.
 
     ``provenance.outputs`` must name the tables; its ``files`` are filled in here with the sha256 of
-    every staged file, so each table records the figures and files written with it.
+    every staged file, so each table records the figures and files written with it. ``summary`` (the
+    stage's lines for a person) is kept in the record.
     """
     if set(provenance.outputs) != set(tables):
         raise ValueError(f"provenance lists {sorted(provenance.outputs)} but tables are {sorted(tables)}")
@@ -107,7 +111,12 @@ def commit(staging: Staging, tables: Mapping[str, Table], provenance: Provenance
             relative = f"{name}{PARQUET_SUFFIX}"
             write_table_file(staging.path(relative), name, table, provenance)
             outputs[relative] = sha256_file(staging.root / relative)
-        record = {**asdict(provenance), "outputs": dict(sorted(outputs.items())), "tables": sorted(tables)}
+        record = {
+            **asdict(provenance),
+            "outputs": dict(sorted(outputs.items())),
+            "tables": sorted(tables),
+            "summary": list(summary),
+        }
         record.pop("files")
         staged_record = staging.root / COMMIT_RECORD
         staged_record.write_text(json.dumps(record, indent=1, sort_keys=True))

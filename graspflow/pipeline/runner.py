@@ -213,7 +213,7 @@ class Pipeline:
                 outputs=tuple(result.tables),
                 seed=config.seed,
             )
-            commit(staging, result.tables, provenance)
+            commit(staging, result.tables, provenance, result.summary)
         rows = {table: len(item.frame) for table, item in result.tables.items()}
         return Execution(name, True, reason, list(result.summary), rows)
 
