@@ -26,7 +26,9 @@ def main() -> None:
     for name in selected:
         for fig in BENCHMARKS[name]():
             write([fig], args.out)
-            print(f"{fig.name}: {fig.value:.4g} {fig.unit} (baseline {fig.baseline_value:.4g}, ratio {fig.ratio:.2f}x)")
+            bar = "" if fig.bar is None else f", bar {fig.bar:.4g}"
+            base = f"baseline {fig.baseline_value:.4g}, ratio {fig.ratio:.2f}x{bar}"
+            print(f"{fig.name}: {fig.value:.4g} {fig.unit} ({base})")
 
 
 if __name__ == "__main__":

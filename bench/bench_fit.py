@@ -9,8 +9,11 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from bench.harness import Figure, benchmark, figure
 from graspflow.fit.config import FilterConfig
+from graspflow.fit.evaluate import angle_errors_deg, rmse_deg
 from graspflow.fit.tracking import fit_trial
+from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.hand.model import HandModel
+from graspflow.io.artifacts import read_table
 from graspflow.io.layouts import load_layout
 
 
@@ -94,7 +97,42 @@ def fit_lab_mocap() -> list[Figure]:
     frames = len(result.tables["joint_angles"].frame)
     # Baseline: filterpy's EKF at its measured single-core rate over the same frames (no calibration).
     filterpy_fps = next(f for f in fit_ekf_throughput() if f.name == "fit_ekf_frames_per_s").baseline_value
+    # Accuracy against the lab's truth; baseline: the same fit without the smoother and the soft-tissue model.
+    truth = read_table(config.lab.out_dir / "mocap" / "truth_angles.parquet")
+    plain = config.fit.model_copy(
+        update={
+            "filter": config.fit.filter.model_copy(update={"smoother": False}),
+            "calibration": config.fit.calibration.model_copy(update={"soft_tissue": False}),
+        }
+    )
+    ours = angle_errors_deg(result.tables["joint_angles"].frame, truth)
+    ablated = angle_errors_deg(fit_markers(markers, trials, plain, config.seed).tables["joint_angles"].frame, truth)
+    per_joint = {j: float(np.sqrt(np.mean(ours[j] ** 2))) for j in INNER_HAND_JOINTS}
+    worst = max(per_joint, key=per_joint.get)
+    subjects = ", ".join(f"{s} {rmse_deg(ours[ours.subject == s]):.2f}" for s in sorted(ours.subject.unique()))
     return [
+        *_downstream_figures(result.tables["joint_angles"].frame, truth, trials, config),
+        figure(
+            "fit_lab_rmse_deg",
+            rmse_deg(ours),
+            "deg",
+            higher_is_better=False,
+            baseline="the same fit without the smoother and the soft-tissue model",
+            baseline_value=rmse_deg(ablated),
+            notes=f"24 inner-hand joints, all {len(ours)} frames against the lab's truth; per subject: {subjects}",
+            bar=2.0,
+        ),
+        figure(
+            "fit_lab_rmse_worst_joint_deg",
+            per_joint[worst],
+            "deg",
+            higher_is_better=False,
+            baseline="the same joint without the smoother and the soft-tissue model",
+            baseline_value=float(np.sqrt(np.mean(ablated[worst] ** 2))),
+            notes=f"{worst}; next: "
+            + ", ".join(f"{j} {v:.2f}" for j, v in sorted(per_joint.items(), key=lambda kv: -kv[1])[1:5]),
+            bar=4.0,
+        ),
         figure(
             "fit_lab_mocap_seconds",
             seconds,
@@ -104,5 +142,62 @@ def fit_lab_mocap() -> list[Figure]:
             baseline_value=frames / filterpy_fps,
             notes=f"{frames} frames, calibration of 2 subjects included, {config.fit.executor.kind} "
             f"with {getattr(config.fit.executor, 'workers', '?')} workers",
-        )
+            bar=180.0,
+        ),
     ]
+
+
+def _downstream_figures(fitted, truth, trials, config) -> list[Figure]:
+    """What the fit's accuracy does to the stages after it: the taxonomy's scores on the fitted angles
+    (baseline: the same on the true angles) and the PCA-5 synergies' largest principal angle between
+    fitted and true final postures (a change in any stage that degrades another shows here)."""
+    from scipy.linalg import subspace_angles
+    from sklearn.decomposition import PCA
+
+    from graspflow.decompose.run import select_postures
+    from graspflow.taxonomy.references import load_references
+    from graspflow.taxonomy.run import build_taxonomy
+
+    types = read_table(config.lab.out_dir / "mocap" / "grasp_types.parquet")
+    families = dict(zip(types["grasp_type"], types["dimension"].astype(int), strict=True))
+    references = load_references(config.taxonomy.references)
+    true_angles = truth[fitted.columns.intersection(truth.columns)]
+
+    def scores(angles):
+        result = build_taxonomy(angles, trials, config.taxonomy, references, family_dimensions=families)
+        table = result.tables["scores"].frame
+        return table[table.method == "multiple_eigenspaces"].mean(numeric_only=True)
+
+    ours, truths = scores(fitted), scores(true_angles)
+    figures = [
+        figure(
+            f"taxonomy_lab_{name}",
+            float(ours[name]),
+            "",
+            higher_is_better=True,
+            baseline="Multiple Eigenspaces on the lab's true angles (same postures, same settings)",
+            baseline_value=float(truths[name]),
+            notes="mean over the lab's 2 subjects, EKF-fitted angles of the default lab",
+            bar=bar,
+        )
+        for name, bar in (("homogeneity", 0.9), ("completeness", 0.7), ("dimension_match", 0.8))
+    ]
+    fitted_postures, _ = select_postures(fitted, trials, config.decompose, keypoints=False)
+    true_postures, _ = select_postures(true_angles, trials, config.decompose, keypoints=False)
+    fitted_pcs = PCA(5).fit(fitted_postures).components_.T
+    true_pcs = PCA(5).fit(true_postures).components_.T
+    angles = np.sort(np.rad2deg(subspace_angles(fitted_pcs, true_pcs)))
+    angle = float(angles[-1])
+    figures.append(
+        figure(
+            "decompose_lab_pca5_principal_angle_deg",
+            angle,
+            "deg",
+            higher_is_better=False,
+            baseline="90 deg: subspaces with nothing in common",
+            baseline_value=90.0,
+            notes="largest principal angle between the first 5 PCs of the fitted and the true final postures; "
+            "all five: " + ", ".join(f"{a:.1f}" for a in angles),
+        )
+    )
+    return figures

@@ -21,7 +21,11 @@ def _postures(n: int, seed: int = 0):
 
 
 def _timed_fit(n: int) -> tuple[float, MultipleEigenspaces, np.ndarray]:
+    """One fit of n lab postures, timed after a small fit has compiled the kernels (a fresh clone has
+    no numba cache, and compiling them takes longer than the 2,280-posture fit itself)."""
     X, movements = _postures(n)
+    small, small_movements = _postures(200, seed=1)
+    MultipleEigenspaces(n_jobs=-1).fit(small, groups=small_movements)
     start = time.perf_counter()
     model = MultipleEigenspaces(n_jobs=-1).fit(X, groups=movements)
     return time.perf_counter() - start, model, X

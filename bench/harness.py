@@ -1,9 +1,10 @@
 """The benchmark harness: every figure is measured against a baseline run in the same process.
 
 A figure is a JSON file ``<out>/<name>.json`` with ``name, value, unit, higher_is_better, baseline,
-baseline_value, ratio, python, date``. ``ratio`` is how many times better graspflow is than the
-baseline (``value / baseline_value`` when higher is better, the inverse otherwise), so that a ratio
-stays meaningful on a shared, noisy machine where absolute seconds drift.
+baseline_value, ratio, python, date, notes, bar`` (``bar``: the value the project commits to, if any).
+``ratio`` is how many times better graspflow is than the baseline (``value / baseline_value`` when
+higher is better, the inverse otherwise), so that a ratio stays meaningful on a shared, noisy machine
+where absolute seconds drift; accuracy figures use the same fields.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ class Figure:
     python: str
     date: str
     notes: str = ""
+    bar: float | None = None  # the value the project commits to (an upper bound when lower is better)
 
 
 BENCHMARKS: dict[str, Callable[[], list[Figure]]] = {}
@@ -49,6 +51,7 @@ def figure(
     baseline: str,
     baseline_value: float,
     notes: str = "",
+    bar: float | None = None,
 ) -> Figure:
     ratio = value / baseline_value if higher_is_better else baseline_value / value
     return Figure(
@@ -62,6 +65,7 @@ def figure(
         platform.python_version(),
         _dt.date.today().isoformat(),
         notes,
+        bar,
     )
 
 
@@ -80,10 +84,12 @@ def default_config():
     ``graspflow run`` does: a fresh clone benchmarks without an earlier run."""
     from stages.registry import PIPELINE, load
 
-    path = Path(__file__).resolve().parents[1] / "configs" / "default.yaml"
-    early = load(path, only=("run_dir", "seed", "lab"))
+    repo = Path(__file__).resolve().parents[1]
+    path = repo / "configs" / "default.yaml"
+    own = {"run_dir": repo / "bench-results" / "run"}  # not runs/default: a reproduce-paper run may hold it
+    early = load(path, only=("run_dir", "seed", "lab")).model_copy(update=own)
     PIPELINE.run(early, ["lab"])
-    return load(path)
+    return load(path).model_copy(update=own)
 
 
 def write(figures: list[Figure], out: Path) -> list[Path]:

@@ -340,3 +340,56 @@ def test_mjcf_export_reproduces_the_kinematics():
             b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, name)
             np.testing.assert_allclose(data.xpos[b], pos[k], atol=1e-9)
             np.testing.assert_allclose(data.xmat[b].reshape(3, 3), rot[k], atol=1e-9)
+
+
+def test_the_dip_pip_coupling_prior_holds_a_dip_whose_marker_is_hidden():
+    """With the index nail marker hidden for good, the DIP is unobserved: without a prior it stays where it
+    started; the coupling prior makes it follow ratio x PIP, as the movement was made."""
+    from graspflow.fit.config import CouplingPrior, FilterConfig
+    from graspflow.fit.tracking import fit_trial
+
+    layout, _ = load_layout("lab27")
+    model = HandModel.create(layout)
+    tree = model.tree
+    dip, pip = tree.index(["index_dip_flex", "index_pip_flex"])
+    t = np.arange(480) / 480.0
+    q = np.zeros((len(t), len(tree)))
+    q[:, 2] = 0.1
+    q[:, pip] = np.deg2rad(10 + 60 * np.sin(np.pi * t) ** 2)
+    q[:, dip] = 0.5 * q[:, pip]
+    points = model.points(q) + np.random.default_rng(3).normal(0, 0.0005, (len(t), len(layout.points), 3))
+    points[:, layout.points.index("index_nail")] = np.nan
+    free = tree.free_except(())
+    plain = fit_trial(model, points, 480.0, free, np.zeros(len(tree)), FilterConfig())
+    prior = FilterConfig(dip_pip_coupling=CouplingPrior(ratio=0.5, sd_deg=2.0, digits=["index"]))
+    coupled = fit_trial(model, points, 480.0, free, np.zeros(len(tree)), prior)
+
+    def dip_error(fit):
+        return np.sqrt(np.mean(np.rad2deg(fit.q[:, dip] - q[:, dip]) ** 2))
+
+    assert dip_error(plain) > 8.0  # measured 23 deg: nothing tells the filter where the DIP went
+    assert dip_error(coupled) < 2.0  # measured 0.6 deg
+    pip_error = np.sqrt(np.mean(np.rad2deg(coupled.q[:, pip] - q[:, pip]) ** 2))
+    assert pip_error < 1.5  # the prior does not drag the observed PIP
+
+
+def test_calibration_frames_may_miss_a_few_markers_but_never_a_rigid_one():
+    from graspflow.fit.calibration import select_calibration_frames
+
+    layout, _ = load_layout("lab27")
+    model = HandModel.create(layout)
+    _, points = _model_recording(model, 300, 480.0, seed=4)
+    points = points.copy()
+    rigid = np.array(layout.rigid_root)
+    points[:, ~rigid] = np.where(np.isnan(points[:, ~rigid]), 0.0, points[:, ~rigid])  # all seen, then:
+    points[::2, layout.points.index("index_nail")] = np.nan  # half the frames miss one fingertip
+    points[::3, layout.points.index("palm_index_base")] = np.nan  # a third miss a rigid palm marker
+    points[1::6, [layout.points.index(m) for m in ("little_nail", "ring_nail")]] = np.nan
+    rng = np.random.default_rng(0)
+    strict = select_calibration_frames(model, points, 20, rng)
+    assert np.isfinite(points[strict]).all()
+    loose = select_calibration_frames(model, points, 60, rng, max_hidden=1)
+    seen = np.isfinite(points[loose]).all(axis=2)
+    assert seen[:, rigid].all() and (~seen).sum(axis=1).max() == 1
+    with pytest.raises(ValueError, match=r"only \d+ frames see enough markers \(at most 0 hidden\)"):
+        select_calibration_frames(model, points, 200, rng)

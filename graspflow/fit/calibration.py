@@ -40,20 +40,27 @@ class Calibration:
 
 
 def select_calibration_frames(
-    model: HandModel, positions: np.ndarray, count: int, rng: np.random.Generator
+    model: HandModel, positions: np.ndarray, count: int, rng: np.random.Generator, max_hidden: int = 0
 ) -> np.ndarray:
-    """Frames with every marker seen, spread over the range of motion by farthest-point sampling of
-    the markers' positions in a palm-fixed frame (so that moving the whole arm does not count)."""
-    complete = np.flatnonzero(np.isfinite(positions).all(axis=(1, 2)))
-    if len(complete) < count:
-        raise ValueError(f"only {len(complete)} frames see every marker; calibration needs {count}")
-    candidates = complete[:: max(1, len(complete) // 20000)]
+    """Frames with every rigid palm/forearm marker and all but at most ``max_hidden`` others seen,
+    spread over the range of motion by farthest-point sampling of the markers' positions in a
+    palm-fixed frame (so that moving the whole arm does not count). Fingertip markers hide most in
+    closed hands, so asking for every marker would leave the calibration few flexed postures; a
+    hidden marker counts at its mean position in the sampling (the calibration skips it)."""
+    seen = np.isfinite(positions).all(axis=2)
     rigid = np.array(model.layout.rigid_root)
+    usable = np.flatnonzero(seen[:, rigid].all(axis=1) & ((~seen).sum(axis=1) <= max_hidden))
+    if len(usable) < count:
+        raise ValueError(
+            f"only {len(usable)} frames see enough markers (at most {max_hidden} hidden); calibration needs {count}"
+        )
+    candidates = usable[:: max(1, len(usable) // 20000)]
     reference = positions[candidates[0], rigid]
-    local = np.empty((len(candidates), positions.shape[1] * 3))
+    local = np.empty((len(candidates), positions.shape[1], 3))
     for k, f in enumerate(candidates):
         rotation, translation = kabsch(positions[f, rigid], reference)
-        local[k] = (positions[f] @ rotation.T + translation).ravel()
+        local[k] = positions[f] @ rotation.T + translation
+    local = np.where(np.isfinite(local), local, np.nanmean(local, axis=0)).reshape(len(candidates), -1)
     chosen = [int(rng.integers(len(candidates)))]
     distance = np.linalg.norm(local - local[chosen[0]], axis=1)
     for _ in range(count - 1):

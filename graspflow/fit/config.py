@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field, PositiveFloat, PositiveInt
+from pydantic import Field, PositiveFloat, PositiveInt, model_validator
 
 from graspflow.config.types import StrictModel
 
@@ -22,7 +22,16 @@ class CalibrationSettings(StrictModel):
     length_prior: PositiveFloat = Field(0.15, description="prior sd of bone lengths, fraction of nominal")
     marker_sd_mm: PositiveFloat = Field(1.0, description="marker noise the calibration's least squares assume")
     soft_tissue_prior_mm: PositiveFloat = Field(6.0, description="prior sd of the soft-tissue coefficients")
+    max_hidden_markers: int = Field(0, ge=0, description="calibration frames may miss this many non-rigid markers")
     reference_sd_deg: PositiveFloat = Field(1.5, description="how close to zero the reference frames' angles are")
+
+
+class CouplingPrior(StrictModel):
+    """A soft prior DIP = ratio x PIP on the fingers, where the markers hardly tell the two apart."""
+
+    ratio: PositiveFloat = Field(2.0 / 3.0, description="DIP over PIP flexion (Rijpkema and Girard 1991: 2/3)")
+    sd_deg: PositiveFloat = Field(8.0, description="how far DIP may stray from ratio x PIP (deg)")
+    digits: tuple[Literal["index", "middle", "ring", "little"], ...] = ("index", "middle", "ring", "little")
 
 
 class FilterConfig(StrictModel):
@@ -36,8 +45,17 @@ class FilterConfig(StrictModel):
     gate: PositiveFloat = Field(25.0, description="normalised innovation squared that counts as divergence")
     min_root_markers: int = Field(3, ge=0, description="fewer rigid palm/forearm markers: frame flagged")
     smoother: bool = Field(True, description="Rauch-Tung-Striebel smoother after the filter (off: filter only)")
+    dip_pip_coupling: CouplingPrior | None = Field(
+        None, description="soft DIP-PIP coupling prior in the EKF (null: none)"
+    )
     initial_angle_sd: PositiveFloat = Field(0.05, description="rad, of the state at a (re)start")
     initial_velocity_sd: PositiveFloat = Field(1.0, description="rad/s (m/s for the palm), at a (re)start")
+
+    @model_validator(mode="after")
+    def _coupling_needs_the_ekf(self) -> FilterConfig:
+        if self.method == "ukf" and self.dip_pip_coupling is not None:
+            raise ValueError("dip_pip_coupling is a measurement row of the EKF; the ukf method has none")
+        return self
 
     @property
     def marker_sd_m(self) -> float:

@@ -106,6 +106,9 @@ def run_filter(
     sta_joint,
     sta,
     ancestors,
+    coupled,
+    coupling_ratio,
+    coupling_scale,
     store_for_smoother,
     x_filt,
     var_filt,
@@ -124,6 +127,10 @@ def run_filter(
     fix the palm pose in frame t (the pose then follows the motion model only). ``var_filt`` gets
     the angles' variances (the diagonal of P's angle block); with ``store_for_smoother`` the
     predictions and each update's (C, g) are kept for :func:`smooth`.
+
+    ``coupled`` (K, 2) holds state indices (distal, proximal) of joint pairs with a soft coupling
+    prior ``distal = ratio * proximal`` (the DIP-PIP coupling of the fingers): each is one more
+    measurement row, of standard deviation ``sqrt(r2) / coupling_scale``, in every frame.
     """
     T = Z.shape[0]
     n = free.shape[0]
@@ -147,8 +154,14 @@ def run_filter(
         n_seen[t] = m
         flags[t] = 1 if roots < min_root else 0
         if m > 0:
-            J = np.empty((3 * m, n))
-            y = np.empty(3 * m)
+            K = coupled.shape[0]
+            J = np.zeros((3 * m + K, n))
+            y = np.empty(3 * m + K)
+            for c in range(K):
+                a, b = coupled[c, 0], coupled[c, 1]
+                J[3 * m + c, a] = coupling_scale
+                J[3 * m + c, b] = -coupling_ratio[c] * coupling_scale
+                y[3 * m + c] = -coupling_scale * (x[a] - coupling_ratio[c] * x[b])
             k = 0
             for p in range(n_points):
                 if not visible[t, p]:
@@ -162,7 +175,7 @@ def run_filter(
             if store_for_smoother:
                 gain_C[t] = C
                 gain_g[t] = g
-            nis[t] = d2 / (3 * m)
+            nis[t] = d2 / (3 * m + K)
             if nis[t] > gate:
                 bad_run += 1
             else:

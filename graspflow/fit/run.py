@@ -111,7 +111,11 @@ def fit_markers(
         is_reference = np.array([k in reference_trials for k in keyed])
         moving = np.flatnonzero(~is_reference)
         try:
-            frames = moving[select_calibration_frames(base, positions[moving], config.calibration.frames, rng)]
+            frames = moving[
+                select_calibration_frames(
+                    base, positions[moving], config.calibration.frames, rng, config.calibration.max_hidden_markers
+                )
+            ]
         except ValueError as exc:
             raise InputError(f"subject {subject}: {exc}") from exc
         reference = np.flatnonzero(is_reference)

@@ -45,6 +45,7 @@ def fit_trial(
     lower, upper = lower[free], upper[free]
     accel = settings.accel_variance(free)
     rigid = np.array(model.layout.rigid_root)
+    coupled, ratio, scale = _coupling(model, free, settings)
     store = settings.smoother
     x_filt = np.empty((T, 2 * n))
     var_filt = np.empty((T, n))
@@ -80,6 +81,9 @@ def fit_trial(
             settings.min_root_markers,
             rigid,
             *arrays,
+            coupled,
+            ratio,
+            scale,
             store,
             x_filt[sub],
             var_filt[sub],
@@ -107,6 +111,22 @@ def fit_trial(
     q_sd[:, free] = np.sqrt(np.maximum(var_filt, 0.0))
     residual = np.linalg.norm(model.points(q) - positions, axis=2).astype(np.float32)
     return TrialFit(q, q_sd, residual, nis.astype(np.float32), flags.astype(bool), reinit)
+
+
+def _coupling(model: HandModel, free: np.ndarray, settings: FilterConfig):
+    """State indices (distal, proximal) and ratios of the coupled joint pairs whose joints are both free,
+    and the row scale that gives their prior its standard deviation in the filter's measurement units."""
+    prior = settings.dip_pip_coupling
+    if prior is None:
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0), 0.0
+    position = {int(k): i for i, k in enumerate(free)}
+    pairs = []
+    for digit in prior.digits:
+        distal, proximal = model.tree.index([f"{digit}_dip_flex", f"{digit}_pip_flex"])
+        if int(distal) in position and int(proximal) in position:
+            pairs.append((position[int(distal)], position[int(proximal)]))
+    coupled = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+    return coupled, np.full(len(pairs), prior.ratio), settings.marker_sd_m / np.deg2rad(prior.sd_deg)
 
 
 def _initial_state(model, positions, start, free, q_full, settings):
