@@ -13,7 +13,7 @@ import fcntl
 import graphlib
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -183,7 +183,7 @@ class Pipeline:
         )
         if reason is None:
             return Execution(name, False, "up to date")
-        with folder_lock(folder) if not folder.is_relative_to(config.run_dir) else _nothing():
+        with folder_lock(folder) if not folder.is_relative_to(config.run_dir) else nullcontext():
             staging = Staging(folder)
             try:
                 result = stage.run(StageContext(config, stage, folders, staging, progress))
@@ -241,11 +241,6 @@ class Pipeline:
                 done.append(execution)
                 report(execution)
         return done
-
-
-@contextmanager
-def _nothing() -> Iterator[None]:
-    yield
 
 
 @contextmanager
