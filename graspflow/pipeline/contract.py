@@ -80,7 +80,8 @@ class Stage:
     the report can redraw it from the artifacts.
     ``code_version`` is bumped whenever the stage's output for the same inputs changes, so that
     ``graspflow run`` re-runs it (as DVC re-runs a stage whose command changed). ``folder`` places the
-    outputs somewhere other than ``<run_dir>/<name>`` (the lab writes the recordings it generates).
+    outputs of a configured stage somewhere other than ``<run_dir>/<name>`` (the lab writes the
+    recordings it generates into its ``out_dir``).
     """
 
     name: str
@@ -94,7 +95,10 @@ class Stage:
     help: str = ""
 
     def output_dir(self, config) -> Path:
-        return self.folder(config) if self.folder is not None else config.run_dir / self.name
+        """Where the stage's outputs are; ``<run_dir>/<name>`` when it has no folder of its own or no section."""
+        if self.folder is None or getattr(config, self.name, None) is None:
+            return config.run_dir / self.name
+        return self.folder(config)
 
 
 def drawn_from(*names: str) -> Callable[[Callable], FigureFunction]:

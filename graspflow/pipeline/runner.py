@@ -60,14 +60,7 @@ class Pipeline:
 
     def folders(self, config) -> dict[str, Path]:
         """Output folder of every registered stage (configured or not) for this config."""
-        return {name: self._folder(stage, config) for name, stage in self.stages.items()}
-
-    @staticmethod
-    def _folder(stage: Stage, config) -> Path:
-        try:
-            return stage.output_dir(config)
-        except AttributeError:  # a section that places the folder is absent
-            return config.run_dir / stage.name
+        return {name: stage.output_dir(config) for name, stage in self.stages.items()}
 
     def configured(self, config) -> list[str]:
         return [name for name in self.stages if getattr(config, name, None) is not None]
