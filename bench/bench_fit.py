@@ -201,3 +201,72 @@ def _downstream_figures(fitted, truth, trials, config) -> list[Figure]:
         )
     )
     return figures
+
+
+@benchmark
+def fit_real_recordings() -> list[Figure]:
+    """The fit on the real recordings beside the lab figures: the DFKI Qualisys hand (13 markers, no reference
+    frames) and the shared ContactPose grasps, as the real-recordings tests fit them. Skipped without them."""
+    import os
+    from pathlib import Path
+
+    from graspflow.fit.config import FitConfig
+    from graspflow.fit.run import fit_markers
+    from graspflow.fit.static import fit_keypoints
+    from graspflow.ingest.build import ingest
+    from graspflow.ingest.config import IngestConfig
+
+    repo = Path(__file__).resolve().parents[1]
+    data = Path(os.environ.get("GRASPFLOW_SHARED", repo.parent / "shared")) / "data"
+    if not data.is_dir():
+        print(f"fit_real_recordings: skipped, no real recordings at {data}")
+        return []
+    hand = list(load_layout("dfki_qualisys13")[0].points)  # the recording's 13 hand markers, as the tests use
+    qualisys = data / "dfki_qualisys" / "recording.tsv"
+    sources = IngestConfig.model_validate(
+        {
+            "sources": [
+                {"kind": "qualisys_tsv", "path": str(qualisys), "subject": "dfki", "markers": hand},
+                {"kind": "contactpose", "path": str(data / "contactpose")},
+            ]
+        }
+    )
+    tables = {name: table.frame for name, table in ingest(sources).tables.items()}
+    markers = tables["markers"]
+    config = FitConfig.model_validate(
+        {
+            "layout": "dfki_qualisys13",
+            "reference_label": None,
+            "calibration": {"frames": 40, "offset_prior_mm": [10, 3, 3]},
+            "executor": {"kind": "joblib", "workers": 1},
+        }
+    )
+    result = fit_markers(markers, tables["trials"], config, seed=0)
+    residuals = result.tables["residuals"].frame
+    names = [c for c in residuals.columns if c not in ("subject", "session", "trial", "frame", "time_s")]
+    rms_mm = {m: float(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) * 1000) for m in names}
+    worst = max(rms_mm, key=rms_mm.get)
+    hands = fit_keypoints(tables["keypoints"]).tables["keypoint_angles"].frame["residual_rms_m"] * 1000
+    return [
+        figure(
+            "fit_qualisys_worst_marker_mm",
+            rms_mm[worst],
+            "mm",
+            higher_is_better=False,
+            baseline="the bar",
+            baseline_value=3.0,
+            notes=f"{worst}; mean over the {len(names)} markers {np.mean(list(rms_mm.values())):.2f} mm; "
+            + ", ".join(f"{m} {v:.2f}" for m, v in sorted(rms_mm.items(), key=lambda kv: -kv[1])[:4]),
+            bar=3.0,
+        ),
+        figure(
+            "fit_contactpose_worst_hand_mm",
+            float(hands.max()),
+            "mm",
+            higher_is_better=False,
+            baseline="the bar",
+            baseline_value=5.0,
+            notes=f"keypoint residual RMS of the worst of {len(hands)} hands; mean {hands.mean():.2f} mm",
+            bar=5.0,
+        ),
+    ]
