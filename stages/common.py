@@ -13,7 +13,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from graspflow.errors import GraspflowError
-from graspflow.pipeline.contract import Stage
+from graspflow.pipeline.contract import Stage, TableInput
 from graspflow.pipeline.runner import Execution
 
 EXIT_USER_ERROR = 2
@@ -124,8 +124,6 @@ def not_built_app(stage: str, issue: str) -> typer.Typer:
 def joint_angles_input(config, source: str = "auto"):
     """The joint_angles a posture stage reads: fit's (mocap) or ingest's (glove data, robot logs);
     ``auto`` takes fit's when the config has a fit section."""
-    from graspflow.pipeline.contract import TableInput
-
     if source == "fit" or (source in ("auto", "joint_angles") and config.fit is not None):
         return TableInput("fit", "joint_angles")
     return TableInput("ingest", "joint_angles")

@@ -349,9 +349,8 @@ def test_estimator_contract_predict_and_transform():
 
 
 def test_lab_families_come_out_with_their_grasp_type_and_dimension():
-    """The issue's bars on the lab's families (without markers or a fit), over 8 draws of 114 movements:
-    measured 0.81 of the eigenspaces with the family's dimension (0.70 over 4 draws with session 4's lab
-    and Eq. 7 reading), homogeneity 0.97, completeness 0.92."""
+    """The lab's families (without markers or a fit), over 8 draws of 114 movements: measured 0.81 of the
+    eigenspaces with the family's dimension, homogeneity 0.97, completeness 0.92."""
     from sklearn.metrics import completeness_score, homogeneity_score
 
     from graspflow.lab.grasp_types import grasp_type

@@ -140,18 +140,19 @@ class Pipeline:
                     hint=f"run the {upstream} stage first",
                 )
 
-    def _input_paths(self, name: str, config, folders: Mapping[str, Path]) -> dict[str, Path]:
-        return {str(path): path for path in (resolve_input(item, folders) for item in self.inputs(name, config))}
+    def _state(self, name: str, config, folders: Mapping[str, Path]):
+        """The stage's input paths and their sha256 now, its config hash, and why it is stale (None: current)."""
+        items = (resolve_input(item, folders) for item in self.inputs(name, config))
+        paths = {str(path): path for path in items}
+        hashes = input_hashes(paths)
+        config_sha = config.section_sha256(name)
+        code_version = self.stages[name].code_version
+        reason = why_stale(folders[name], code_version=code_version, config_sha256=config_sha, inputs=hashes)
+        return paths, hashes, config_sha, reason
 
     def status(self, name: str, config) -> str | None:
         """``None`` if the stage's outputs are current for this config, else why it would run."""
-        folders = self.folders(config)
-        return why_stale(
-            folders[name],
-            code_version=self.stages[name].code_version,
-            config_sha256=config.section_sha256(name),
-            inputs=input_hashes(self._input_paths(name, config, folders)),
-        )
+        return self._state(name, config, self.folders(config))[3]
 
     def execute(
         self,
@@ -165,15 +166,9 @@ class Pipeline:
         stage = self.stages[name]
         folders = self.folders(config)
         self.check_inputs(config, [name])
-        paths = self._input_paths(name, config, folders)
-        before = input_hashes(paths)
-        config_sha = config.section_sha256(name)
+        paths, before, config_sha, reason = self._state(name, config, folders)
+        reason = "forced" if force else reason
         folder = folders[name]
-        reason = (
-            "forced"
-            if force
-            else why_stale(folder, code_version=stage.code_version, config_sha256=config_sha, inputs=before)
-        )
         if reason is None:
             return Execution(name, False, "up to date")
         with folder_lock(folder) if not folder.is_relative_to(config.run_dir) else nullcontext():
