@@ -182,8 +182,8 @@ def _downstream_figures(fitted, truth, trials, config) -> list[Figure]:
         )
         for name, bar in (("homogeneity", 0.9), ("completeness", 0.7), ("dimension_match", 0.8))
     ]
-    fitted_postures, _ = select_postures(fitted, trials, config.decompose, keypoints=False)
-    true_postures, _ = select_postures(true_angles, trials, config.decompose, keypoints=False)
+    fitted_postures, _, _ = select_postures(fitted, trials, config.decompose)
+    true_postures, _, _ = select_postures(true_angles, trials, config.decompose)
     fitted_pcs = PCA(5).fit(fitted_postures).components_.T
     true_pcs = PCA(5).fit(true_postures).components_.T
     angles = np.sort(np.rad2deg(subspace_angles(fitted_pcs, true_pcs)))

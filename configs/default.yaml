@@ -28,10 +28,11 @@ fit:
 taxonomy:
   frames_per_movement: 20
   window: closing
+  joints: inner     # seed 000's 24 inner-hand DoFs: the fit's wrist angles are left out
   truth: lab        # score the eigenspaces against the lab's grasp types and family dimensions
 decompose:
   methods: [pca, ica, nmf, nmfsc, kmeans]
   components: 5
-  postures: {selection: final}
+  postures: {selection: final, joints: inner}   # seed 001's hand joints, no wrist
   temporal: {subject: icub, primitives: 3, clusters: 7}
   multimodal: {path: ../data/lab/cups/multimodal.parquet}

@@ -58,7 +58,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="decompose",
-    code_version="4",
+    code_version="5",
     section=DecomposeConfig,
     reads=reads,
     writes=Outputs(tables=DECOMPOSE_TABLES),

@@ -20,7 +20,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="ingest",
-    code_version="1",
+    code_version="2",
     section=IngestConfig,
     reads=reads,
     writes=Outputs(tables=INGEST_TABLES),

@@ -124,8 +124,14 @@ def inspect(
     out("  inputs:")
     for name, digest in sorted(prov.get("inputs", {}).items()):
         out(f"    {digest[:16]}  {name}")
-    if prov.get("extra"):
-        out(f"  extra: {json.dumps(prov['extra'], default=str)}")
+    extra = dict(prov.get("extra") or {})
+    joints = extra.pop("joints", None)
+    if joints is not None:
+        out(f"  joint set ({len(joints)}): {', '.join(joints)}")
+    for source, names in (extra.pop("joint_sets", None) or {}).items():
+        out(f"  joint set of {source} ({len(names)}): {', '.join(names)}")
+    if extra:
+        out(f"  extra: {json.dumps(extra, default=str)}")
 
 
 def main() -> None:

@@ -14,16 +14,22 @@ from graspflow.taxonomy.run import TAXONOMY_TABLES, build_taxonomy
 from stages.common import joint_angles_input, single_stage_app
 
 
-def _truth_input(truth) -> Input:
-    """The lab stage's grasp-type table, or a table of the same columns from elsewhere."""
-    return TableInput("lab", "mocap/grasp_types") if truth == "lab" else FileInput(Path(truth))
+def _truth_input(config) -> Input:
+    """The lab stage's grasp-type table (of its mocap or its glove data set), or a table of the same columns."""
+    truth = config.taxonomy.truth
+    if truth == "lab":
+        lab = config.lab
+        truth = "lab/glove" if lab is not None and lab.mocap is None and lab.glove is not None else "lab/mocap"
+    if truth in ("lab/mocap", "lab/glove"):
+        return TableInput("lab", f"{truth.removeprefix('lab/')}/grasp_types")
+    return FileInput(Path(truth))
 
 
 def reads(config) -> list[Input]:
     cfg = config.taxonomy
     items: list[Input] = [joint_angles_input(config, cfg.source), TableInput("ingest", "trials")]
     if cfg.truth != "none":
-        items.append(_truth_input(cfg.truth))
+        items.append(_truth_input(config))
     if Path(cfg.references).is_absolute():  # a reference file rather than a built-in set
         items.append(FileInput(Path(cfg.references)))
     return items
@@ -34,7 +40,7 @@ def run(ctx: StageContext) -> StageResult:
     angles = joint_angles_input(ctx.config, cfg.source)
     family_dimensions = None
     if cfg.truth != "none":
-        families = read_table(ctx.input_path(_truth_input(cfg.truth)))
+        families = read_table(ctx.input_path(_truth_input(ctx.config)))
         missing = [c for c in ("grasp_type", "dimension") if c not in families.columns]
         if missing:
             raise InputError(f"{cfg.truth}: the grasp-type table has no column {missing[0]!r}")
@@ -54,7 +60,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="taxonomy",
-    code_version="8",
+    code_version="9",
     section=TaxonomyConfig,
     reads=reads,
     writes=Outputs(tables=TAXONOMY_TABLES),

@@ -120,7 +120,7 @@ def _mat_without_variable(tmp):
     return (
         "kind: joint_angles, units: deg, variable: angles, rate_hz: 100, columns: [index_mcp_flex, index_pip_flex]",
         "glove.mat",
-        r"glove\.mat: no variable 'angles' in the MATLAB file \(hint: it holds angles_deg\)",
+        r"glove\.mat: no variable 'angles' in the MATLAB file \(hint: the file holds angles_deg\)",
     )
 
 

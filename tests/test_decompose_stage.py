@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from graspflow.hand.joints import GABICCINI26, INNER_HAND_JOINTS
+from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.io.artifacts import read_provenance, read_table
 from graspflow.lab.postures import closing_postures
 from stages.main import app
@@ -20,10 +20,8 @@ def project(tmp_path_factory):
     glove = postures.rename(columns={"movement": "trial", "label": "grasp"})
     glove["subject"] = "S1"
     glove["time_s"] = glove["trial"] * 10.0 + glove["step"] * 0.05
-    for joint in ("wrist_flex", "wrist_dev"):
-        glove[joint] = 0.0
     glove.to_csv(root / "glove.csv", index=False)
-    mapping = ", ".join(f"{j}: {j}" for j in GABICCINI26)
+    mapping = ", ".join(f"{j}: {j}" for j in INNER_HAND_JOINTS)
     config = f"""
 run_dir: {root}/run
 seed: 0
@@ -41,7 +39,7 @@ ingest:
 decompose:
   methods: [pca, ica, nmf, nmfsc, kmeans]
   components: 4
-  postures: {{selection: movement, frames_per_movement: 20}}
+  postures: {{selection: movement, frames_per_movement: 20, sources: [glove]}}
   temporal: {{subject: icub, primitives: 3, clusters: 7}}
   multimodal: {{path: {root}/lab/cups/multimodal.parquet, components: [4, 8, all], predict_components: [8],
                max_iter: 60}}
@@ -82,7 +80,7 @@ def test_decompose_stage_writes_every_method_and_both_papers_tables(project, run
 
 def _glove_config(root, tmp_path, decompose: str):
     """Ingest the module's glove file alone into tmp_path/run, then decompose with the given section."""
-    mapping = ", ".join(f"{j}: {j}" for j in GABICCINI26)
+    mapping = ", ".join(f"{j}: {j}" for j in INNER_HAND_JOINTS)
     return write_yaml(
         tmp_path / "c.yaml",
         f"""
@@ -132,7 +130,7 @@ def test_temporal_subject_that_does_not_exist_is_one_line(project, runner, tmp_p
 
 
 def test_temporal_synergies_of_glove_angles_without_a_tactile_table(project, runner, tmp_path):
-    """The tactile table is an optional input: a glove subject has none, and its 26 joints are used."""
+    """The tactile table is an optional input: a glove subject has none, and its 24 joints are used."""
     root, _ = project
     config = _glove_config(root, tmp_path, "  methods: []\n  temporal: {subject: S1, primitives: 3, clusters: 5}")
     result = runner.invoke(app, ["run", str(config), "--quiet"])
@@ -140,9 +138,10 @@ def test_temporal_synergies_of_glove_angles_without_a_tactile_table(project, run
     assert not (tmp_path / "run" / "ingest" / "tactile.parquet").exists()
     out = tmp_path / "run" / "decompose"
     rmse = read_table(out / "temporal_rmse.parquet")
-    assert list(dict.fromkeys(rmse.joint)) == list(GABICCINI26) and rmse.trial.nunique() == 120
+    assert list(dict.fromkeys(rmse.joint)) == list(INNER_HAND_JOINTS) and rmse.trial.nunique() == 120
     primitives = read_table(out / "temporal_primitives.parquet")
-    assert len(primitives) == 3 and set(GABICCINI26) <= set(primitives.columns)
+    assert len(primitives) == 3 and set(INNER_HAND_JOINTS) <= set(primitives.columns)
+    assert not {"wrist_flex", "wrist_dev"} & set(primitives.columns)  # absent joints stay absent
     assert (out / "figures" / "temporal_policy_splines.png").stat().st_size > 5_000
     inputs = read_provenance(out / "temporal_rmse.parquet")["inputs"]
     assert not any(name.endswith("tactile.parquet") for name in inputs)
@@ -168,7 +167,7 @@ decompose:
     assert result.exit_code == 2
     line = result.stderr.strip().splitlines()[-1]
     assert line == (
-        "error: decompose: temporal: subject 'g' records 1 joint(s) in every frame; temporal synergies need at least 2"
+        "error: decompose: temporal: 1 joint(s) recorded in every trial (index_mcp_flex); at least 2 are needed"
     )
     assert not (tmp_path / "run" / "decompose").exists() or not any((tmp_path / "run" / "decompose").glob("*.parquet"))
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from graspflow.hand.joint_sets import human_limits
-from graspflow.hand.joints import GABICCINI26, ICUB9, OPENPOSE21
-from graspflow.io.artifacts import read_table
+from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26, ICUB9, OPENPOSE21
+from graspflow.io.artifacts import read_provenance, read_table
 from graspflow.io.contactpose import (
     find_annotation_files,
     read_contactpose_annotation,
@@ -130,6 +130,7 @@ fit:
   reference_label: null
   calibration: {{frames: 40, offset_prior_mm: [10, 3, 3]}}
   executor: {{kind: joblib, workers: 1}}
+decompose: {{methods: [pca, ica], components: 3, postures: {{source: keypoint_angles}}}}
 """)
     result = runner.invoke(app, ["run", str(config), "-q"])
     assert result.exit_code == 0, result.output
@@ -147,6 +148,15 @@ fit:
     keypoints = read_table(out / "keypoint_angles.parquet")
     assert len(keypoints) == 5
     assert (keypoints["residual_rms_m"] < 0.005).all()  # <= 5 mm per ContactPose hand
+    # seed 001's synergies on the fitted hands, over exactly contactpose23 (the fit holds the thumb rotation)
+    synergies = tmp_path / "run" / "decompose" / "synergies.parquet"
+    assert read_provenance(synergies)["extra"]["joints"] == list(CONTACTPOSE23)
+    X = keypoints[list(CONTACTPOSE23)].to_numpy()
+    singular = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
+    variance = read_table(tmp_path / "run" / "decompose" / "pca_variance.parquet")
+    np.testing.assert_allclose(
+        variance.cumulative_variance_ratio, np.cumsum(singular**2 / np.sum(singular**2))[: len(variance)], atol=1e-9
+    )
 
 
 def test_temporal_synergies_of_the_real_icub_recordings(shared_data, tmp_path, runner):

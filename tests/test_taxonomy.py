@@ -409,7 +409,11 @@ def test_movement_postures_takes_n_frames_per_trial_and_skips_references():
     trials = pd.DataFrame(
         {"subject": "S1", "session": 1, "trial": [1, 2, 3], "label": ["reference_flat", "sphere", "tripod"]}
     )
-    postures = movement_postures(angles, trials, frames_per_movement=20, exclude_labels=("reference_flat",))
+    sample = movement_postures(
+        angles, trials, INNER_HAND_JOINTS, frames_per_movement=20, exclude_labels=("reference_flat",)
+    )
+    postures = sample.frame
+    assert not sample.too_short
     assert len(postures) == 40 and set(postures.label) == {"sphere", "tripod"}
     assert list(postures.step[:20]) == list(range(20))
     assert postures.frame.iloc[0] >= 100 and postures.frame.iloc[19] <= 215
@@ -435,3 +439,13 @@ def test_reference_distance_is_measured_to_the_occupied_segment():
     refs = np.array([[0.5, 0.3], [3.0, 0.0]])
     d = distances_to_segment(refs, mean, basis, np.array([-1.0]), np.array([1.0]))
     assert d == pytest.approx([0.3, 2.0])  # the second lies on the line, but beyond its postures
+
+
+def test_reference_distance_leaves_joints_the_references_do_not_fix_free():
+    # A wrist coordinate (NaN in the references) does not count; the eigenspace's line is fitted to the rest.
+    mean, basis = np.zeros(3), np.array([[0.6, 0.0, 0.8]])  # direction mostly along the free third joint
+    refs = np.array([[0.3, 0.2, np.nan], [3.0, 0.0, np.nan]])
+    d = distances_to_segment(refs, mean, basis, np.array([-1.0]), np.array([1.0]))
+    # along the fixed joints the line is (0.6 c, 0): c = 0.5 meets the first at distance 0.2; the second
+    # needs c = 5 but the members reach c = 1 only: 3.0 - 0.6
+    assert d == pytest.approx([0.2, 2.4])

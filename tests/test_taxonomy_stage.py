@@ -50,6 +50,7 @@ ingest:
        time_column: time_s, subject_column: subject, trial_column: trial, label_column: grasp_type}}
 taxonomy:
   truth: {truth or glove.parent / "grasp_types.parquet"}
+  joints: inner
 {extra}"""
 
 

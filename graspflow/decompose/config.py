@@ -7,6 +7,9 @@ from typing import Literal
 from pydantic import Field, PositiveFloat, PositiveInt
 
 from graspflow.config.types import ExistingFile, StrictModel
+from graspflow.postures.joints import JointChoice
+
+JOINTS_HELP = "all: every joint recorded in every trial; inner: those without the wrist; or a list of joint names"
 
 Method = Literal["pca", "ica", "nmf", "nmfsc", "kmeans"]
 
@@ -21,12 +24,15 @@ class PostureSelection(StrictModel):
     frames_per_movement: PositiveInt = 20
     exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
     per_subject: bool = Field(False, description="one decomposition per subject instead of pooled")
+    joints: JointChoice = Field("all", description=JOINTS_HELP)
+    sources: list[str] | None = Field(None, description="ingest sources whose trials are decomposed; default all")
 
 
 class TemporalConfig(StrictModel):
     """Seed 002 on robot demonstrations ingested as joint_angles + tactile."""
 
     subject: str = Field("icub", description="the subject id of the demonstrations in the ingest tables")
+    joints: JointChoice = Field("all", description=JOINTS_HELP)
     contact_threshold: float = Field(10.0, ge=0.0, description="fingertip contact value that counts as touching")
     savgol_order: PositiveInt = 3
     savgol_frame: PositiveInt = 9

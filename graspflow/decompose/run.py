@@ -19,10 +19,10 @@ from graspflow.decompose.synergies import (
 )
 from graspflow.decompose.temporal import merge_demonstrations, preprocess, rmse_by_primitives
 from graspflow.errors import InputError
-from graspflow.hand.joint_sets import human_limits
-from graspflow.hand.joints import CONTACTPOSE23, INNER_HAND_JOINTS, all_known_joints
+from graspflow.hand.joint_sets import known_limits
+from graspflow.hand.joints import CONTACTPOSE23, GABICCINI26
 from graspflow.io.artifacts import Column, Table
-from graspflow.postures import movement_postures
+from graspflow.postures import choose_joints, movement_postures, movement_window, restrict_to_sources
 
 DECOMPOSE_TABLES = (
     "synergies",
@@ -45,36 +45,64 @@ class DecomposeResult:
     joints: tuple[str, ...] = ()
 
 
-def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: DecomposeConfig, keypoints: bool):
-    """The posture matrix the synergy methods see, with its joint names."""
-    if keypoints:  # ContactPose: one static posture per grasp already
-        joints = tuple(j for j in CONTACTPOSE23 if j in angles.columns)
-        return angles[list(joints)].dropna().to_numpy(dtype=float), joints
+def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: DecomposeConfig):
+    """The posture matrix the synergy methods see, its joints, and what the selection left out."""
     selection = cfg.postures
-    joints = INNER_HAND_JOINTS
-    if selection.selection == "all":
-        frame = angles
-        if trials is not None and "label" in trials.columns:
-            keep = trials[~trials["label"].isin(selection.exclude_labels)][["subject", "session", "trial"]]
-            frame = angles.merge(keep, on=["subject", "session", "trial"])
-        X = frame[list(joints)].dropna().to_numpy(dtype=float)
+    notes = []
+    angles = restrict_to_sources(angles, trials, selection.sources, "decompose")
+    if trials is not None and "label" in trials.columns:
+        keep = trials[~trials["label"].isin(selection.exclude_labels)][["subject", "session", "trial"]]
+        angles = angles.merge(keep, on=["subject", "session", "trial"])
+    if selection.source == "keypoint_angles":
+        # The keypoint fit holds the thumb CMC rotation at its mean (seed 001): contactpose23 is what it measures.
+        angles = angles.drop(columns=[c for c in angles.columns if c in GABICCINI26 and c not in CONTACTPOSE23])
+    chosen = choose_joints(angles, selection.joints, "decompose")
+    joints = chosen.joints
+    if selection.selection == "all" or cfg.postures.source == "keypoint_angles":
+        # ContactPose keypoint angles are one static posture per grasp already.
+        values = angles[list(joints)].to_numpy(dtype=float)
+        complete = np.isfinite(values).all(axis=1)
+        X = values[complete]
+        if (~complete).any():
+            notes.append(f"{int((~complete).sum())} frame(s) with a missing joint left out")
     else:
-        postures = movement_postures(
+        sample = movement_postures(
             angles,
             trials,
+            joints,
             frames_per_movement=selection.frames_per_movement,
             exclude_labels=tuple(selection.exclude_labels),
+            where="decompose",
         )
+        postures = sample.frame
         if selection.selection == "final":
             postures = postures[postures["step"] == selection.frames_per_movement - 1]
         X = postures[list(joints)].to_numpy(dtype=float)
+        if sample.too_short:
+            notes.append(sample.describe_skipped(selection.frames_per_movement))
     if len(X) < 3:
         raise InputError(f"decompose: only {len(X)} postures to decompose")
-    return X, joints
+    return X, chosen, notes
+
+
+def _too_small(X: np.ndarray, cfg: DecomposeConfig) -> None:
+    """One line if the joint set is too small for the configured components of a method."""
+    n_joints = X.shape[1]
+    needs_k = [m for m in cfg.methods if m in ("ica", "nmf", "nmfsc")]
+    if needs_k and cfg.components > n_joints:
+        raise InputError(
+            f"decompose: {', '.join(needs_k)} with {cfg.components} components need at least "
+            f"{cfg.components} joints; the postures have {n_joints}",
+            hint=f"set decompose.components to at most {n_joints}",
+        )
 
 
 def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConfig, seed: int) -> DecomposeResult:
-    lower, upper = human_limits(joints)
+    """Every configured method on the postures X over ``joints``; the joint limits (ICA ranges, NMF's shift)
+    are those of exactly these joints, and a joint without a known range is shifted by its smallest value."""
+    _too_small(X, cfg)
+    lower, upper = known_limits(joints)
+    lower = np.where(np.isfinite(lower), lower, X.min(axis=0))
     result = DecomposeResult(joints=joints)
     for method in cfg.methods:
         k = cfg.components
@@ -123,7 +151,10 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
         "sparseness": Column("", "NMF/NMF-SC: Hoyer sparseness of the component"),
         **{j: Column("rad", "component (or mean) in joint space") for j in joints},
     }
-    result.tables["synergies"] = Table(frame, {k: v for k, v in described.items() if k in frame.columns})
+    joint_set = {"joints": list(joints)}
+    result.tables["synergies"] = Table(
+        frame, {k: v for k, v in described.items() if k in frame.columns}, extra=joint_set
+    )
     if "pca" in result.synergies:
         syn = result.synergies["pca"]
         ratio = syn.extra["explained_variance_ratio"]
@@ -139,6 +170,7 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
                 }
             ),
             {"rmse_with_k": Column("rad", "RMS reconstruction error with the first k PCs")},
+            extra=joint_set,
         )
     return result
 
@@ -146,13 +178,18 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
 def postural_synergies(angles: pd.DataFrame, trials: pd.DataFrame, cfg: DecomposeConfig, seed: int) -> DecomposeResult:
     """:func:`posture_synergies` of the selected postures, pooled or per subject (tables get a ``subject``
     column, ``all`` when pooled); the synergies kept for the figures are the first subject's."""
-    keypoints = cfg.postures.source == "keypoint_angles"
     groups = list(angles.groupby("subject", sort=True)) if cfg.postures.per_subject else [("all", angles)]
     parts = []
     for subject, group in groups:
-        X, joints = select_postures(group, trials, cfg, keypoints)
-        parts.append((str(subject), posture_synergies(X, joints, cfg, seed)))
+        X, chosen, notes = select_postures(group, trials, cfg)
+        part = posture_synergies(X, chosen.joints, cfg, seed)
+        part.summary = [f"postures over {chosen.describe()}: {', '.join(chosen.joints)}", *notes, *part.summary]
+        parts.append((str(subject), part))
     first = parts[0][1]
+    if any(part.joints != first.joints for _, part in parts):
+        raise InputError(
+            "decompose: the subjects record different joints; set decompose.postures.joints to the ones they share"
+        )
     result = DecomposeResult(synergies=first.synergies, joints=first.joints)
     for subject, part in parts:
         result.summary += [f"{subject}: {line}" if len(parts) > 1 else line for line in part.summary]
@@ -160,14 +197,8 @@ def postural_synergies(angles: pd.DataFrame, trials: pd.DataFrame, cfg: Decompos
         frame = pd.concat(
             [part.tables[name].frame.assign(subject=subject) for subject, part in parts], ignore_index=True
         )
-        result.tables[name] = Table(frame, table.columns)
+        result.tables[name] = Table(frame, table.columns, extra=table.extra)
     return result
-
-
-def demonstration_joints(demos: pd.DataFrame) -> tuple[str, ...]:
-    """The joints the demonstrations record in every frame (iCub: its 9 encoders; a glove: its sensors)."""
-    known = set(all_known_joints())
-    return tuple(c for c in demos.columns if c in known and demos[c].notna().all())
 
 
 def temporal_synergies(
@@ -186,12 +217,7 @@ def temporal_synergies(
             f"decompose: temporal: no joint angles of subject {cfg.subject!r} (subjects: {subjects})",
             hint="set decompose.temporal.subject",
         )
-    joints = demonstration_joints(demos)
-    if len(joints) < 2:
-        raise InputError(
-            f"decompose: temporal: subject {cfg.subject!r} records {len(joints)} joint(s) in every frame; "
-            "temporal synergies need at least 2"
-        )
+    joints = choose_joints(demos, cfg.joints, "decompose: temporal").joints
     if cfg.primitives > len(joints):
         raise InputError(
             f"decompose: temporal: primitives {cfg.primitives} exceeds the {len(joints)} joints of {cfg.subject!r}"
@@ -203,6 +229,7 @@ def temporal_synergies(
         mine = trials[trials["subject"] == cfg.subject]
         object_of = {(s, t): str(o) for s, t, o in zip(mine["session"], mine["trial"], mine["object"], strict=True)}
     contact_columns = [] if tactile is None else [c for c in tactile.columns if c.endswith("_contact")]
+    trimmed = {"first to last contact": 0, "movement onset to hold": 0}
     for (session, trial), frame in demos.groupby(["session", "trial"], sort=True):
         frame = frame.sort_values("frame")
         contact = None
@@ -211,9 +238,18 @@ def temporal_synergies(
             touch = touch.sort_values("frame")
             if len(touch) == len(frame):
                 contact = touch[contact_columns].to_numpy().max(axis=1) > cfg.contact_threshold
-        J = preprocess(
-            np.rad2deg(frame[list(joints)].to_numpy(dtype=float)), contact, cfg.savgol_order, cfg.savgol_frame
-        )
+        degrees = np.rad2deg(frame[list(joints)].to_numpy(dtype=float))
+        if contact is None:
+            # No fingertip contact recorded (a glove): the grasp movement runs from its onset to the hold.
+            times = frame["time_s"].to_numpy(dtype=float)
+            steps = np.diff(times)
+            rate = 1.0 / float(np.median(steps)) if len(steps) and np.all(np.isfinite(steps)) else 1.0
+            window = movement_window(np.deg2rad(degrees), rate)
+            degrees = degrees[window.onset : window.end + 1]
+            trimmed["movement onset to hold"] += 1
+        else:
+            trimmed["first to last contact"] += 1
+        J = preprocess(degrees, contact, cfg.savgol_order, cfg.savgol_frame)
         matrices.append(J)
         objects.append(object_of.get((session, trial), "all"))
         R = rmse_by_primitives(J)
@@ -237,7 +273,8 @@ def temporal_synergies(
         f"temporal ({cfg.subject}): {len(matrices)} demonstrations of {min(J.shape[1] for J in matrices)}-"
         f"{max(J.shape[1] for J in matrices)} samples; max RMSE "
         + ", ".join(f"{worst[k]:.1f} % with {k}" for k in (1, 2, 3) if k in worst)
-        + " primitives (seed 002: 11.6 % with 2, 9.5 % with 3)"
+        + " primitives (seed 002: 11.6 % with 2, 9.5 % with 3); trimmed "
+        + ", ".join(f"{how} ({n})" for how, n in trimmed.items() if n)
     )
     t = np.linspace(0.0, 1.0, cfg.policy_samples)
     policies, milestone_frames, eigen_frames, modulation_frames = [], [], [], []
@@ -269,6 +306,7 @@ def temporal_synergies(
         modulation.insert(0, "object", name)
         modulation_frames.append(modulation)
     policy_frame = pd.concat(policies, ignore_index=True)
+    joint_set = {"joints": list(joints)}
     milestones = pd.concat(milestone_frames, ignore_index=True)
     eigen = pd.concat(eigen_frames, ignore_index=True)
     result.summary.append(f"temporal ({cfg.subject}): a preshaping policy for each of {len(policies)} objects")
@@ -306,6 +344,8 @@ def temporal_synergies(
             ),
         }
     )
+    for name in [n for n in result.tables if n.startswith("temporal_")]:
+        result.tables[name] = Table(result.tables[name].frame, result.tables[name].columns, extra=joint_set)
     return result
 
 

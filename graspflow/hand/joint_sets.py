@@ -97,3 +97,16 @@ def joint_set(name: str) -> JointSet:
 def human_limits(joints: Iterable[str]) -> tuple[np.ndarray, np.ndarray]:
     """Limits of human joints (``gabiccini26`` names), in the order given."""
     return joint_set("gabiccini26").limits(joints)
+
+
+def known_limits(joints: Iterable[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Limits of any joints: the human ranges of ``gabiccini26`` joints, unbounded for the others (a robot's
+    encoders, whose ranges their data sets do not state)."""
+    joints = tuple(joints)
+    human = joint_set("gabiccini26")
+    lower = np.full(len(joints), -np.inf)
+    upper = np.full(len(joints), np.inf)
+    for k, joint in enumerate(joints):
+        if joint in human:
+            lower[k], upper[k] = (float(v[0]) for v in human.limits([joint]))
+    return lower, upper

@@ -11,16 +11,15 @@ Tables (all identity columns first, then wide value columns, SI units):
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from graspflow.errors import InputError
-from graspflow.hand.joints import ICUB9, ICUB_FINGERS, ICUB_TAXELS_PER_FINGERTIP, OPENPOSE21, all_known_joints
+from graspflow.hand.joints import ICUB9, ICUB_FINGERS, ICUB_TAXELS_PER_FINGERTIP, OPENPOSE21
+from graspflow.ingest.angles import ingest_joint_angles
 from graspflow.ingest.config import (
     C3DSource,
     ContactPoseSource,
@@ -29,8 +28,9 @@ from graspflow.ingest.config import (
     IngestConfig,
     JointAnglesSource,
     QualisysTSVSource,
+    TRCSource,
 )
-from graspflow.ingest.segmentation import Segment, segment
+from graspflow.ingest.segmentation import segment
 from graspflow.ingest.tables import Block, Collector, assemble
 from graspflow.io.artifacts import Table
 from graspflow.io.c3d import read_c3d
@@ -41,8 +41,8 @@ from graspflow.io.contactpose import (
 )
 from graspflow.io.csv_markers import read_marker_csv
 from graspflow.io.icub import find_icub_files, read_icub_grasp
-from graspflow.io.joint_tables import read_angle_table, read_mat_array
-from graspflow.io.markers import MarkerRecording, check_markers, check_time_stamps
+from graspflow.io.markers import MarkerRecording, check_markers
+from graspflow.io.opensim import read_trc
 from graspflow.io.qualisys import read_qualisys_tsv
 
 IDENTITY = ("subject", "session", "trial")
@@ -67,12 +67,12 @@ def ingest(config: IngestConfig, progress: Callable[[Iterator], Iterator] | None
     iterator = progress(iter(sources)) if progress else iter(sources)
     for source in iterator:
         name = source.name or source.path.name
-        if isinstance(source, C3DSource | QualisysTSVSource | CSVMarkerSource):
+        if isinstance(source, C3DSource | QualisysTSVSource | CSVMarkerSource | TRCSource):
             summary.append(_ingest_markers(source, name, collector))
         elif isinstance(source, ContactPoseSource):
             summary.append(_ingest_contactpose(source, name, collector))
         elif isinstance(source, JointAnglesSource):
-            summary.append(_ingest_joint_angles(source, name, collector))
+            summary.append(ingest_joint_angles(source, name, collector))
         elif isinstance(source, ICubGraspSource):
             summary.append(_ingest_icub(source, name, collector))
         else:  # pragma: no cover - the config union and this dispatch are kept in step
@@ -87,6 +87,8 @@ def _read_markers(source) -> tuple[MarkerRecording, str]:
         return read_c3d(source.path, units=source.units), source.units
     if isinstance(source, QualisysTSVSource):
         return read_qualisys_tsv(source.path, units=source.units), source.units
+    if isinstance(source, TRCSource):
+        return read_trc(source.path, units=source.units), source.units
     columns = source.columns or {
         marker: tuple(source.pattern.format(marker=marker, axis=axis) for axis in source.axes)
         for marker in source.markers
@@ -198,128 +200,6 @@ def _ingest_contactpose(source: ContactPoseSource, name: str, out: Collector) ->
     return f"{name}: {len(grasps)} grasp(s), {n_hands} valid hand(s) of 21 keypoints{note}"
 
 
-# --- joint-angle tables ---------------------------------------------------------------------------
-def _check_joint_names(names: list[str], path: Path) -> None:
-    known = all_known_joints()
-    for joint in names:
-        if joint not in known:
-            close = difflib.get_close_matches(joint, known, n=1)
-            raise InputError(
-                f"{path}: '{joint}' is not a graspflow joint name",
-                hint=f"did you mean '{close[0]}'?" if close else "see the joint names in DESIGN.md",
-            )
-
-
-def _ingest_joint_angles(source: JointAnglesSource, name: str, out: Collector) -> str:
-    path = source.path
-    to_rad = np.pi / 180.0 if source.units == "deg" else 1.0
-    if path.suffix.lower() == ".mat":
-        array = read_mat_array(path, source.variable)
-        joints = list(source.columns)
-        if array.shape[1] != len(joints):
-            raise InputError(
-                f"{path}: '{source.variable}' has {array.shape[1]} columns but {len(joints)} joint names are given"
-            )
-        frame = pd.DataFrame(array, columns=joints)
-        rename = {j: j for j in joints}
-    else:
-        frame = read_angle_table(path)
-        rename = dict(source.columns)
-    joints = list(rename.values())
-    _check_joint_names(joints, path)
-    layout = [
-        c
-        for c in (
-            source.time_column,
-            source.subject_column,
-            source.trial_column,
-            source.object_column,
-            source.label_column,
-        )
-        if c
-    ]
-    missing = [c for c in [*rename, *layout] if c not in frame.columns]
-    if missing:
-        raise InputError(
-            f"{path}: column(s) {', '.join(map(str, missing[:5]))} named in the config are not in the file",
-            hint=f"the file has: {', '.join(map(str, frame.columns[:12]))}",
-        )
-    try:
-        angles = frame[list(rename)].apply(pd.to_numeric).to_numpy(np.float64) * to_rad
-    except (ValueError, TypeError) as exc:
-        raise InputError(f"{path}: joint-angle columns must be numbers ({exc})") from exc
-    if np.isnan(angles).all(axis=0).any():
-        bad = joints[int(np.flatnonzero(np.isnan(angles).all(axis=0))[0])]
-        raise InputError(f"{path}: joint {bad} is missing (NaN) in every frame")
-    if np.nanmax(np.abs(angles), initial=0.0) > 2 * np.pi:
-        raise InputError(
-            f"{path}: angles up to {np.nanmax(np.abs(angles)):.4g} rad are not joint angles; "
-            f"are degrees declared as radians?",
-            hint="set units: deg for this source",
-        )
-    if len(frame) == 0:
-        raise InputError(f"{path}: the joint-angle table has no rows")
-    if source.time_column:
-        time = pd.to_numeric(frame[source.time_column], errors="coerce").to_numpy(np.float64)
-    elif source.rate_hz:
-        time = np.arange(len(frame)) / source.rate_hz
-    else:
-        time = np.full(len(frame), np.nan)
-    rate = source.rate_hz or (float(1.0 / np.median(np.diff(time))) if source.time_column and len(time) > 1 else np.nan)
-
-    n_trials = 0
-    for subject, rows, seg in _angle_trials(source, frame, time):
-        if source.time_column:
-            check_time_stamps(time[rows], path)
-        trial = out.new_trial(subject, source.session)
-        values = {joint: angles[rows, j] for j, joint in enumerate(joints)}
-        out.blocks["joint_angles"].append(Block((subject, source.session, trial), time[rows], values))
-        first = frame.iloc[rows[0]]
-
-        def pick(column, fallback, first=first):
-            return str(first[column]) if column and not pd.isna(first[column]) else fallback
-
-        period = 1.0 / rate if np.isfinite(rate) else 0.0
-        out.add_trial(
-            name,
-            source.kind,
-            path,
-            subject,
-            source.session,
-            trial,
-            object=pick(source.object_column, seg.object or source.object),
-            intent=seg.intent or source.intent,
-            label=pick(source.label_column, seg.label or source.label),
-            start_s=float(time[rows[0]]),
-            end_s=float(time[rows[-1]] + period),
-            n_frames=len(rows),
-            rate_hz=rate,
-        )
-        n_trials += 1
-    return f"{name}: {len(frame)} frames x {len(joints)} joints, {n_trials} trial(s)"
-
-
-def _angle_trials(source: JointAnglesSource, frame: pd.DataFrame, time: np.ndarray):
-    """Trials of an angle table: by its subject/trial columns, else by the source's segmentation."""
-    if source.trial_column or source.subject_column:
-        if source.segmentation.kind != "whole":
-            raise InputError(f"{source.path}: use either trial/subject columns or a segmentation, not both")
-        keys = pd.DataFrame(
-            {
-                "subject": frame[source.subject_column].astype(str)
-                if source.subject_column
-                else (source.subject or source.path.stem),
-                "trial": frame[source.trial_column] if source.trial_column else 0,
-            }
-        )
-        for (subject, _), rows in keys.groupby(["subject", "trial"], sort=False):
-            yield str(subject), rows.index.to_numpy(), Segment(0, 0)
-        return
-    for seg in segment(time, source.segmentation, source.path):
-        if seg.stop > seg.start:
-            yield source.subject or source.path.stem, np.arange(seg.start, seg.stop), seg
-
-
 # --- iCub Grasp Dataset ---------------------------------------------------------------------------
 def _ingest_icub(source: ICubGraspSource, name: str, out: Collector) -> str:
     files = find_icub_files(source.path)
@@ -383,4 +263,5 @@ def source_files(config: IngestConfig) -> list[Path]:
             files.append(source.path)
             table = getattr(getattr(source, "segmentation", None), "path", None)
             files += [table] if table else []
+            files += [source.calibration] if isinstance(source, JointAnglesSource) and source.calibration else []
     return list(dict.fromkeys(files))

@@ -28,6 +28,7 @@ TRIAL_COLUMNS: dict[str, Column] = {
     "end_s": Column("s", "trial end on the recording clock"),
     "n_frames": Column("", "frames in the trial"),
     "rate_hz": Column("Hz", "sampling rate; NaN if the source does not state one"),
+    "joints": Column("", "joints its source records, comma-separated (joint-angle sources)"),
     "source_file": Column("", "file the trial was read from"),
     "source_sha256": Column("", "sha256 of that file"),
 }
@@ -50,6 +51,7 @@ class Collector:
         self.blocks: dict[str, list[Block]] = defaultdict(list)
         self.trials: list[dict[str, object]] = []
         self.inputs: dict[str, str] = {}
+        self.joint_sets: dict[str, list[str]] = {}  # joint-angle source -> the joints it records
         self._next_trial: dict[tuple[str, int], int] = defaultdict(int)
 
     def new_trial(self, subject: str, session: int) -> int:
@@ -78,6 +80,7 @@ class Collector:
             "end_s": np.nan,
             "n_frames": 0,
             "rate_hz": np.nan,
+            "joints": None,
             "source_file": str(path),
             "source_sha256": self.file_hash(path),
         }
@@ -134,7 +137,8 @@ def assemble(collector: Collector) -> dict[str, Table]:
         if "moving" in extra_columns:
             columns["moving"] = Column("", "1 if this hand moved the object (ContactPose), NaN if unknown")
         columns.update({c: Column(unit, meaning) for c in value_columns})
-        tables[table_name] = Table(frame, columns)
+        extra = {"joint_sets": collector.joint_sets} if table_name == "joint_angles" else {}
+        tables[table_name] = Table(frame, columns, extra=extra)
     trials = pd.DataFrame(collector.trials, columns=list(TRIAL_COLUMNS))
     trials = trials.astype(
         {
@@ -142,6 +146,7 @@ def assemble(collector: Collector) -> dict[str, Table]:
             "intent": "string",
             "label": "string",
             "hand": "string",
+            "joints": "string",
             "session": np.int64,
             "trial": np.int64,
             "repetition": np.int64,

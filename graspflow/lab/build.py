@@ -9,7 +9,10 @@ Files (relative to the lab's folder; the lab stage commits them with its tables,
   ``contactpose/datapoints.json``; table ``contactpose/truth_angles``;
 - ``icub/cuboid_<n>.txt`` (iCub Grasp Dataset format); table ``icub/truth``;
 - table ``cups/multimodal``: one row per grasp, modalities as flat float32 lists (shapes in the
-  provenance ``extra``), object, grasp type and train/test split.
+  provenance ``extra``), object, grasp type and train/test split;
+- ``glove/<subject>_session<k>.txt`` (a data glove's headerless log of raw counts),
+  ``glove/<subject>_session<k>_trials.csv``, ``glove/calibration.csv`` (per-subject gains, offsets and
+  cross-coupling); table ``glove/truth_angles`` (the 18 angles a perfect glove would report).
 
 Each data set draws from its own random stream (``SeedSequence(seed).spawn``), so changing one data
 set's parameters leaves the others' files identical.
@@ -35,8 +38,8 @@ from graspflow.lab.grasp_types import grasp_types
 from graspflow.lab.icub import simulate_demonstrations
 from graspflow.lab.mocap import sample_subject, select_objects, simulate_session
 
-LAB_CODE_VERSION = "6"  # bump whenever the generated files change for the same config
-_STREAMS = ("mocap", "contactpose", "icub", "cups")
+LAB_CODE_VERSION = "7"  # bump whenever the generated files change for the same config
+_STREAMS = ("mocap", "contactpose", "icub", "cups", "glove")
 LAB_TABLES = (
     "mocap/truth_angles",
     "mocap/subjects",
@@ -44,8 +47,10 @@ LAB_TABLES = (
     "contactpose/truth_angles",
     "icub/truth",
     "cups/multimodal",
+    "glove/truth_angles",
+    "glove/grasp_types",
 )
-LAB_FILES = ("mocap/*.c3d", "mocap/*_trials.csv", "contactpose/*.json", "icub/*.txt")
+LAB_FILES = ("mocap/*.c3d", "mocap/*_trials.csv", "contactpose/*.json", "icub/*.txt", "glove/*.txt", "glove/*.csv")
 
 # Where a writer puts a file: a path inside the stage's staging folder, parents created.
 OutputPath = Callable[[str], Path]
@@ -56,6 +61,17 @@ def _angle_columns(frame: pd.DataFrame) -> dict[str, Column]:
 
     known = set(all_known_joints())
     return {c: Column("rad", "true joint angle") for c in frame.columns if c in known}
+
+
+def _grasp_type_table() -> Table:
+    """The grasp families the lab's subjects use: what the taxonomy is scored against."""
+    families = pd.DataFrame([{"grasp_type": t.name, "kind": t.kind, "dimension": t.dimension} for t in grasp_types()])
+    columns = {
+        "grasp_type": Column("", "grasp family, as in the trials' label column"),
+        "kind": Column("", "Cutkosky's top level: power, precision or intermediate"),
+        "dimension": Column("", "number of family coordinates (the dimension its eigenspace should have)"),
+    }
+    return Table(families, columns)
 
 
 def _mocap(cfg: LabConfig, out: OutputPath, rng: np.random.Generator, log) -> dict[str, Table]:
@@ -80,16 +96,10 @@ def _mocap(cfg: LabConfig, out: OutputPath, rng: np.random.Generator, log) -> di
         "forearm_pronation": Column("rad", "forearm rotation about x"),
         **{f"forearm_{a}": Column("m", "forearm origin") for a in "xyz"},
     }
-    families = pd.DataFrame([{"grasp_type": t.name, "kind": t.kind, "dimension": t.dimension} for t in grasp_types()])
-    family_columns = {
-        "grasp_type": Column("", "grasp family, as in the trials' label column"),
-        "kind": Column("", "Cutkosky's top level: power, precision or intermediate"),
-        "dimension": Column("", "number of family coordinates (the dimension its eigenspace should have)"),
-    }
     return {
         "mocap/truth_angles": Table(truth, columns),
         "mocap/subjects": Table(pd.DataFrame(subjects), {"hand_length_m": Column("m", "hand length of the subject")}),
-        "mocap/grasp_types": Table(families, family_columns),
+        "mocap/grasp_types": _grasp_type_table(),
     }
 
 
@@ -135,7 +145,46 @@ def _cups(cfg: LabConfig, out: OutputPath, rng: np.random.Generator, log) -> dic
     return {"cups/multimodal": Table(samples, columns, extra={"shapes": shapes})}
 
 
-_DATA_SETS: dict[str, Callable] = {"mocap": _mocap, "contactpose": _contactpose, "icub": _icub, "cups": _cups}
+def _glove(cfg: LabConfig, out: OutputPath, rng: np.random.Generator, log) -> dict[str, Table]:
+    from graspflow.lab.glove import (
+        GLOVE_JOINTS,
+        calibration_rows,
+        sample_glove_subject,
+        simulate_glove_session,
+        write_glove_log,
+    )
+
+    spec = cfg.glove
+    objects = select_objects(spec.objects)
+    truths, calibration = [], []
+    for s in range(1, spec.subjects + 1):
+        subject = sample_glove_subject(f"G{s}", spec, rng)
+        calibration += calibration_rows(subject, spec, rng)
+        for session in range(1, spec.sessions + 1):
+            recording = simulate_glove_session(subject, objects, spec, rng)
+            stem = f"{subject.name}_session{session}"
+            write_glove_log(out(f"glove/{stem}.txt"), recording)
+            recording.trials.to_csv(out(f"glove/{stem}_trials.csv"), index=False)
+            truths.append(recording.truth.assign(session=np.int64(session)))
+            lost = float(np.isnan(recording.counts).mean())
+            log(f"glove {stem}: {len(recording.counts)} packets x 18 sensors, {100 * lost:.2f} % samples lost")
+    pd.DataFrame(calibration).to_csv(out("glove/calibration.csv"), index=False)
+    truth = pd.concat(truths, ignore_index=True)
+    columns = {j: Column("rad", "angle a perfect glove reports (abductions relative to the middle finger)")
+               for j in GLOVE_JOINTS}  # fmt: skip
+    return {
+        "glove/truth_angles": Table(truth, columns | {"time_s": Column("s", "time on the glove's clock")}),
+        "glove/grasp_types": _grasp_type_table(),
+    }
+
+
+_DATA_SETS: dict[str, Callable] = {
+    "mocap": _mocap,
+    "contactpose": _contactpose,
+    "icub": _icub,
+    "cups": _cups,
+    "glove": _glove,
+}
 
 
 def generate_lab(

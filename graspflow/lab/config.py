@@ -63,9 +63,30 @@ class CupsLab(StrictModel):
     silhouette_shape: tuple[PositiveInt, PositiveInt] = (144, 100)
 
 
+class GloveLab(StrictModel):
+    """An 18-sensor data glove's raw counts with a calibration table (graspflow/lab/glove.py)."""
+
+    subjects: PositiveInt = 3
+    sessions: PositiveInt = 1
+    objects: int = Field(57, ge=1, le=57, description="objects per session, spread over the grasp types")
+    rate_hz: PositiveFloat = 100.0
+    interval_s: PositiveFloat = 8.0
+    picture_s: PositiveFloat = 1.5
+    strategy_deg: float = Field(6.0, ge=0.0, description="each subject's own way of doing each type, sd per joint")
+    trial_noise_deg: float = Field(3.0, ge=0.0, description="per-grasp posture noise, sd per joint")
+    gain_sd: float = Field(0.1, ge=0.0, lt=0.5, description="relative spread of sensor gains between hands")
+    offset_sd_counts: float = Field(8.0, ge=0.0)
+    coupling: float = Field(0.3, description="thumb-abduction sensor bend per unit thumb CMC flexion")
+    calibration_gain_error: float = Field(0.02, ge=0.0, description="relative error of the calibrated gains")
+    calibration_offset_counts: float = Field(1.0, ge=0.0, description="error of the calibrated offsets")
+    dropout_fraction: float = Field(0.002, ge=0.0, lt=0.2, description="sensor samples lost in short runs")
+    long_dropouts: float = Field(2.0, ge=0.0, description="mean number of 0.3-0.6 s dropouts per session")
+
+
 class LabConfig(StrictModel):
     out_dir: ResolvedPath = Field(description="folder for the generated recordings")
     mocap: MocapLab | None = MocapLab()
     contactpose: ContactPoseLab | None = ContactPoseLab()
     icub: ICubLab | None = ICubLab()
     cups: CupsLab | None = CupsLab()
+    glove: GloveLab | None = None

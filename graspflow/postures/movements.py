@@ -15,7 +15,6 @@ import pandas as pd
 from scipy.signal import savgol_filter
 
 from graspflow.errors import InputError
-from graspflow.hand.joints import INNER_HAND_JOINTS
 
 
 @dataclass(frozen=True)
@@ -76,22 +75,40 @@ def movement_window(
     return MovementWindow(onset, end)
 
 
+@dataclass(frozen=True)
+class MovementPostures:
+    """The postures of every usable movement, and the trials too short to give ``frames_per_movement``."""
+
+    frame: pd.DataFrame  # identity columns, label, step (0..N-1), the joints
+    too_short: tuple[tuple[tuple, int], ...]  # ((subject, session, trial), usable frames) per skipped trial
+
+    def describe_skipped(self, frames_per_movement: int) -> str:
+        if not self.too_short:
+            return ""
+        shown = ", ".join(f"{s}/{ses}/{t} ({n})" for (s, ses, t), n in self.too_short[:5])
+        more = f" and {len(self.too_short) - 5} more" if len(self.too_short) > 5 else ""
+        return (
+            f"{len(self.too_short)} trial(s) with fewer than {frames_per_movement} usable frames skipped: {shown}{more}"
+        )
+
+
 def movement_postures(
     joint_angles: pd.DataFrame,
     trials: pd.DataFrame,
+    joints: tuple[str, ...],
     *,
     frames_per_movement: int = 20,
     closing_only: bool = False,
     exclude_labels: tuple[str, ...] = (),
-    joints: tuple[str, ...] = INNER_HAND_JOINTS,
-) -> pd.DataFrame:
-    """``frames_per_movement`` postures per trial: identity columns, ``label``, ``step`` (0..N-1) and the joints."""
+    where: str = "postures",
+) -> MovementPostures:
+    """``frames_per_movement`` postures per trial over ``joints``; ``where`` names the analysis in errors."""
     missing = [j for j in joints if j not in joint_angles.columns]
     if missing:
-        raise InputError(f"joint_angles: no column {missing[0]!r} (the taxonomy needs the {len(joints)} joints)")
+        raise InputError(f"{where}: joint_angles has no column(s) {', '.join(missing)}")
     keys = ["subject", "session", "trial"]
     info = trials.set_index(keys)
-    pieces = []
+    pieces, too_short = [], []
     for key, frame in joint_angles.groupby(keys, sort=True):
         label = info["label"].get(key) if "label" in info.columns else None
         label = None if label is None or (isinstance(label, float) and np.isnan(label)) else str(label)
@@ -103,6 +120,7 @@ def movement_postures(
         if "pose_unobserved" in frame.columns:
             good &= ~frame["pose_unobserved"].to_numpy(dtype=bool)
         if good.sum() < frames_per_movement:
+            too_short.append((key, int(good.sum())))
             continue
         values, times = values[good], frame["time_s"].to_numpy()[good]
         rate = 1.0 / np.median(np.diff(times)) if len(times) > 1 else 1.0
@@ -119,5 +137,9 @@ def movement_postures(
             piece.insert(position, name, key[position])
         pieces.append(piece)
     if not pieces:
-        raise InputError(f"joint_angles: no movement with {frames_per_movement} usable frames")
-    return pd.concat(pieces, ignore_index=True)
+        lengths = ", ".join(f"{s}/{ses}/{t}: {n}" for (s, ses, t), n in too_short[:8]) or "no trials"
+        raise InputError(
+            f"{where}: no movement with {frames_per_movement} usable frames (usable frames per trial: {lengths})",
+            hint=f"lower {where}'s frames_per_movement",
+        )
+    return MovementPostures(pd.concat(pieces, ignore_index=True), tuple(too_short))

@@ -8,6 +8,7 @@ from typing import Literal
 from pydantic import Field, PositiveFloat, PositiveInt, ValidationInfo, field_validator
 
 from graspflow.config.types import ExistingFile, StrictModel
+from graspflow.postures.joints import JointChoice
 
 BUILT_IN_REFERENCES = Path(__file__).parent / "references"
 
@@ -37,14 +38,18 @@ class TaxonomyConfig(StrictModel):
         "closing", description="closing: from the widest preshape to the hold; movement: from the onset"
     )
     exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
+    joints: JointChoice = Field(
+        "all", description="all: every joint recorded in every trial; inner: without the wrist; or a list"
+    )
+    sources: list[str] | None = Field(None, description="ingest sources whose trials are analysed; default all")
     per_subject: bool = Field(True, description="one taxonomy per subject, as seed 000 does")
     eigenspaces: EigenspaceSettings = EigenspaceSettings()
     references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
     pca_components: PositiveInt = Field(5, description="the PCA baseline of seed 000 Fig. 5")
-    truth: Literal["none", "lab"] | ExistingFile = Field(
+    truth: Literal["none", "lab", "lab/mocap", "lab/glove"] | ExistingFile = Field(
         "none",
-        description="grasp types and family dimensions to score against: the lab stage's (lab) or a Parquet "
-        "table with columns grasp_type and dimension",
+        description="grasp types and family dimensions to score against: the lab stage's (lab: its mocap data "
+        "set's, else its glove's; lab/mocap, lab/glove), or a Parquet table with columns grasp_type and dimension",
     )
 
     @field_validator("references")

@@ -34,8 +34,16 @@ class ReferenceSet:
     source: str
     entries: tuple[ReferencePosture, ...]
 
-    def matrix(self) -> np.ndarray:
-        return np.stack([e.posture for e in self.entries])
+    def matrix(self, joints: tuple[str, ...] = INNER_HAND_JOINTS) -> np.ndarray:
+        """Reference postures over ``joints``; NaN where a joint is not an inner-hand joint (the wrist), which
+        a reference posture does not fix."""
+        position = {j: k for k, j in enumerate(INNER_HAND_JOINTS)}
+        full = np.stack([e.posture for e in self.entries])
+        out = np.full((len(self.entries), len(joints)), np.nan)
+        for k, joint in enumerate(joints):
+            if joint in position:
+                out[:, k] = full[:, position[joint]]
+        return out
 
 
 def _posture(name: str, spec: dict, where: str) -> np.ndarray:
@@ -96,8 +104,19 @@ def distances_to_segment(references: np.ndarray, mean: np.ndarray, basis: np.nda
 
     The reference is projected onto the eigenspace and its coordinates clipped to the members' range,
     so that a line through the open hand does not claim every closed grasp lying on its extension.
+    Joints a reference does not fix (NaN: the wrist) are free: the distance is over the joints it fixes,
+    the projection a least-squares fit of the eigenspace to those joints.
     """
-    coordinates = (references - mean) @ basis.T
+    fixed = np.all(np.isfinite(references), axis=0)
+    if not fixed.any():
+        raise ValueError("the reference postures share no joint with the eigenspace")
+    refs, mean, basis = references[:, fixed], mean[fixed], np.atleast_2d(basis)[:, fixed]
+    if basis.shape[0] == 0:
+        return np.linalg.norm(refs - mean, axis=1)
+    if fixed.all():  # an orthonormal basis: the projection is the least-squares fit
+        coordinates = (refs - mean) @ basis.T
+    else:
+        coordinates = np.linalg.lstsq(basis.T, (refs - mean).T, rcond=None)[0].T
     coordinates = np.clip(coordinates, low, high)
     nearest = mean + coordinates @ basis
-    return np.linalg.norm(references - nearest, axis=1)
+    return np.linalg.norm(refs - nearest, axis=1)

@@ -11,9 +11,8 @@ from sklearn.decomposition import PCA
 from sklearn.metrics import adjusted_rand_score, homogeneity_completeness_v_measure
 from sklearn.mixture import GaussianMixture
 
-from graspflow.hand.joints import INNER_HAND_JOINTS
 from graspflow.io.artifacts import Column, Table
-from graspflow.postures import movement_postures
+from graspflow.postures import choose_joints, movement_postures, restrict_to_sources
 from graspflow.taxonomy.config import TaxonomyConfig
 from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
 from graspflow.taxonomy.references import ReferenceSet, distances_to_segment
@@ -88,7 +87,8 @@ def analyse_subject(
     family_dimensions: dict[str, int] | None,
 ) -> tuple[SubjectTaxonomy, dict[str, pd.DataFrame]]:
     """Multiple Eigenspaces on one subject's postures, named after the reference set, with baselines."""
-    X = postures[list(INNER_HAND_JOINTS)].to_numpy(dtype=float)
+    joints = tuple(c for c in postures.columns if c not in (*IDENTITY, "step", "label"))
+    X = postures[list(joints)].to_numpy(dtype=float)
     movements = postures.groupby(["session", "trial"], sort=False).ngroup().to_numpy()
     model = _estimator(cfg).fit(X, groups=movements)
     labels = model.labels_
@@ -98,7 +98,7 @@ def analyse_subject(
     pca_delta = np.linalg.norm(X - pca.inverse_transform(pca.transform(X)), axis=1)
 
     rows, basis_rows, names, ranges = [], [], [], []
-    matrix = references.matrix()
+    matrix = references.matrix(joints)
     true = postures["label"].to_numpy().astype(str)
     has_truth = bool(np.all(true != ""))
     resolved = _resolved_dimensions(X, true, model.thresholds_.rho_upgrade) if has_truth else {}
@@ -142,7 +142,7 @@ def analyse_subject(
                     "vector": "mean" if k == 0 else f"direction_{k}",
                     "coordinate_min": np.nan if k == 0 else float(low[k - 1]),
                     "coordinate_max": np.nan if k == 0 else float(high[k - 1]),
-                    **dict(zip(INNER_HAND_JOINTS, vector, strict=True)),
+                    **dict(zip(joints, vector, strict=True)),
                 }
             )
 
@@ -196,7 +196,7 @@ _COLUMNS = {
         "size": Column("", "postures in the eigenspace after the final unification"),
         "rho": Column("rad", "RMS reconstruction error of its postures (seed 000 Eq. 2)"),
         "taxonomy_label": Column("", "nearest reference posture (over the part of the eigenspace its postures span)"),
-        "distance": Column("rad", "Euclidean distance over the 24 joints to that reference"),
+        "distance": Column("rad", "Euclidean distance to that reference over the joints it fixes (no wrist)"),
         "taxonomy_source": Column("", "the taxonomy the reference belongs to (cutkosky1989, feix2016)"),
         "second_label": Column("", "the second nearest reference posture"),
         "second_distance": Column("rad", "distance to the second nearest reference"),
@@ -212,7 +212,6 @@ _COLUMNS = {
         "vector": Column("", "mean posture, or the k-th orthonormal direction"),
         "coordinate_min": Column("rad", "smallest coordinate of its postures along this direction"),
         "coordinate_max": Column("rad", "largest coordinate of its postures along this direction"),
-        **{j: Column("rad", "posture or direction component") for j in INNER_HAND_JOINTS},
     },
     "assignments": {
         "step": Column("", "index of the posture within its movement (0 .. frames_per_movement-1)"),
@@ -244,17 +243,25 @@ def build_taxonomy(
     family_dimensions: dict[str, int] | None = None,
     progress=lambda items: items,
 ) -> TaxonomyResult:
-    postures = movement_postures(
+    joint_angles = restrict_to_sources(joint_angles, trials, cfg.sources, "taxonomy")
+    chosen = choose_joints(joint_angles, cfg.joints, "taxonomy")
+    sample = movement_postures(
         joint_angles,
         trials,
+        chosen.joints,
         frames_per_movement=cfg.frames_per_movement,
         closing_only=cfg.window == "closing",
         exclude_labels=tuple(cfg.exclude_labels),
+        where="taxonomy",
     )
+    postures = sample.frame
     if not cfg.per_subject:
         postures = postures.assign(subject="all")
     frames: dict[str, list[pd.DataFrame]] = {name: [] for name in _COLUMNS}
-    subjects, summary = [], []
+    subjects = []
+    summary = [f"postures over {chosen.describe()}: {', '.join(chosen.joints)}"]
+    if sample.too_short:
+        summary.append(sample.describe_skipped(cfg.frames_per_movement))
     for subject, group in progress(list(postures.groupby("subject", sort=True))):
         result, parts = analyse_subject(
             str(subject), group.reset_index(drop=True), cfg, references, seed, family_dimensions
@@ -290,6 +297,10 @@ def build_taxonomy(
     for name, parts in frames.items():
         frame = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
         described = {column: meaning for column, meaning in _COLUMNS[name].items() if column in frame.columns}
-        extra = {"references": references.source} if name == "eigenspaces" else {}
+        if name == "eigenspace_basis":
+            described.update({j: Column("rad", "posture or direction component") for j in chosen.joints})
+        extra = {"joints": list(chosen.joints)}
+        if name == "eigenspaces":
+            extra["references"] = references.source
         tables[name] = Table(frame, described, extra=extra)
     return TaxonomyResult(tables, summary, subjects)
