@@ -104,6 +104,6 @@ def glove_lab() -> list[Figure]:
                 notes="mean over the lab glove's 3 subjects, 20 postures per grasp movement, 18 joints; "
                 f"GMM: {scores.loc['gmm', name]:.3f}",
             )
-            for name in ("homogeneity", "completeness", "adjusted_rand")
+            for name in ("homogeneity", "completeness", "purity", "nmi", "adjusted_rand")
         ],
     ]

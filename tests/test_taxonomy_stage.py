@@ -9,6 +9,7 @@ import pytest
 from graspflow.io.artifacts import read_provenance, read_table
 from graspflow.lab.config import MocapLab
 from graspflow.lab.mocap import sample_subject, select_objects, simulate_session
+from graspflow.taxonomy.references import load_references
 from stages.main import app
 from tests.conftest import write_yaml
 
@@ -73,6 +74,11 @@ def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
     assert spaces.name_matches_truth.mean() >= 0.75
     # the baselines were run at the same number of clusters on the same postures
     assert scores.loc["kmeans", "clusters"] == len(spaces) == scores.loc["gmm", "clusters"]
+    # purity recomputed from the assignments: each eigenspace's most common true type, over the kept postures
+    kept = assignments[assignments.eigenspace >= 0]
+    majority = kept.groupby("eigenspace")["label"].agg(lambda labels: labels.value_counts().iloc[0]).sum()
+    assert me.purity == pytest.approx(majority / len(kept), abs=1e-12)
+    assert 0.0 < me.nmi <= 1.0 and me.nmi == pytest.approx(me.v_measure, abs=1e-12)
     # each eigenspace's basis: a mean and orthonormal directions
     basis = read_table(out / "eigenspace_basis.parquet")
     from graspflow.hand.joints import INNER_HAND_JOINTS
@@ -98,6 +104,20 @@ def test_taxonomy_without_lab_truth_scores_labels_but_not_dimensions(lab_angles,
     assert "true_dimension" not in spaces.columns and set(spaces.subject) == {"all"}
     scores = read_table(out / "scores.parquet")  # the trials carry labels: scored, but no family dimensions
     assert "dimension_match" not in scores.columns and len(scores) == 3
+
+
+def test_an_eigenspace_far_from_every_reference_is_unnamed(lab_angles, runner, tmp_path):
+    _, glove = lab_angles
+    text = _config(tmp_path, glove, extra="  naming: {max_distance_deg: 1.0}\n  per_subject: false")
+    result = runner.invoke(app, ["run", str(write_yaml(tmp_path / "c.yaml", text)), "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    spaces = read_table(tmp_path / "run" / "taxonomy" / "eigenspaces.parquet")
+    # no reference posture is within 1 deg per joint of a grasp: every eigenspace is unnamed, and says
+    # which reference is nearest and how far it is
+    assert set(spaces.taxonomy_label) == {"unnamed"} and not spaces.name_matches_truth.any()
+    assert spaces.nearest_label.isin({e.name for e in load_references("cutkosky1989").entries}).all()
+    assert (spaces.distance_per_joint_deg > 1.0).all()
+    np.testing.assert_allclose(np.rad2deg(spaces.distance) / np.sqrt(24), spaces.distance_per_joint_deg, rtol=1e-12)
 
 
 def test_taxonomy_without_joint_angles_says_which_stage_to_run(tmp_path, runner):

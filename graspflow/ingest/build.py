@@ -238,6 +238,7 @@ def _ingest_icub(source: ICubGraspSource, name: str, out: Collector) -> str:
             label=source.label,
             repetition=grasp.repetition,
             hand="right",
+            joints=",".join(ICUB9),
             n_frames=n,
             rate_hz=rate,
             start_s=0.0 if np.isfinite(rate) else np.nan,
@@ -247,6 +248,7 @@ def _ingest_icub(source: ICubGraspSource, name: str, out: Collector) -> str:
         kept += 1
     if kept == 0:
         raise InputError(f"{source.path}: no iCub grasp files left after the objects filter {source.objects}")
+    out.joint_sets[name] = list(ICUB9)
     return f"{name}: {kept} grasp file(s), {n_slices} time slices of 9 encoders + 65 tactile values"
 
 

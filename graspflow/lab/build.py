@@ -38,7 +38,7 @@ from graspflow.lab.grasp_types import grasp_types
 from graspflow.lab.icub import simulate_demonstrations
 from graspflow.lab.mocap import sample_subject, select_objects, simulate_session
 
-LAB_CODE_VERSION = "7"  # bump whenever the generated files change for the same config
+LAB_CODE_VERSION = "8"  # bump whenever the generated files change for the same config
 _STREAMS = ("mocap", "contactpose", "icub", "cups", "glove")
 LAB_TABLES = (
     "mocap/truth_angles",
@@ -149,6 +149,7 @@ def _glove(cfg: LabConfig, out: OutputPath, rng: np.random.Generator, log) -> di
     from graspflow.lab.glove import (
         GLOVE_JOINTS,
         calibration_rows,
+        object_shapes,
         sample_glove_subject,
         simulate_glove_session,
         write_glove_log,
@@ -156,12 +157,13 @@ def _glove(cfg: LabConfig, out: OutputPath, rng: np.random.Generator, log) -> di
 
     spec = cfg.glove
     objects = select_objects(spec.objects)
+    shapes = object_shapes(objects, spec, rng)
     truths, calibration = [], []
     for s in range(1, spec.subjects + 1):
         subject = sample_glove_subject(f"G{s}", spec, rng)
         calibration += calibration_rows(subject, spec, rng)
         for session in range(1, spec.sessions + 1):
-            recording = simulate_glove_session(subject, objects, spec, rng)
+            recording = simulate_glove_session(subject, objects, shapes, spec, rng)
             stem = f"{subject.name}_session{session}"
             write_glove_log(out(f"glove/{stem}.txt"), recording)
             recording.trials.to_csv(out(f"glove/{stem}_trials.csv"), index=False)

@@ -73,6 +73,12 @@ class GloveLab(StrictModel):
     interval_s: PositiveFloat = 8.0
     picture_s: PositiveFloat = 1.5
     strategy_deg: float = Field(6.0, ge=0.0, description="each subject's own way of doing each type, sd per joint")
+    blend: float = Field(
+        0.4, ge=0.0, lt=1.0, description="largest fraction of the way a subject's type moves towards its nearest type"
+    )
+    object_deg: float = Field(
+        3.0, ge=0.0, description="each object's own shape within its type, sd per joint, the same for every subject"
+    )
     trial_noise_deg: float = Field(3.0, ge=0.0, description="per-grasp posture noise, sd per joint")
     gain_sd: float = Field(0.1, ge=0.0, lt=0.5, description="relative spread of sensor gains between hands")
     offset_sd_counts: float = Field(8.0, ge=0.0)

@@ -10,8 +10,11 @@ CMC flexion (cross-coupling). A calibration procedure estimates each subject's g
 coupling with small errors: those estimates are the calibration table a glove's software exports.
 
 Grasp postures come from the lab's grasp families (seed 000's types), varied by object size (the family's
-first coordinate) and by each subject's own strategy for each type (a fixed offset per subject and type),
-plus per-grasp noise, so that types overlap as they do in real glove recordings. Sensors drop out now and
+first coordinate), by each object's shape (a fixed offset per object, the same for every subject: a mug's
+handle is held as that handle requires) and by each subject's own strategy for each type: a fixed offset per
+subject and type, and a part of the way towards the type's nearest other type (a subject's tripod partly a
+thumb-2-finger grasp), plus per-grasp noise, so that neighbouring types overlap as they do in real glove
+recordings. Sensors drop out now and
 then (NaN samples, mostly a few frames long).
 """
 
@@ -91,7 +94,14 @@ def sample_glove_subject(name: str, cfg: GloveLab, rng: np.random.Generator) -> 
 
     gain = NOMINAL_GAIN_DEG_PER_COUNT * (1.0 + rng.normal(0.0, cfg.gain_sd, len(SENSORS)))
     offset = NOMINAL_OFFSET_COUNTS + rng.normal(0.0, cfg.offset_sd_counts, len(SENSORS))
-    strategy = {t.name: np.deg2rad(rng.normal(0.0, cfg.strategy_deg, len(GABICCINI26))) for t in grasp_types()}
+    types = grasp_types()
+    bases = np.stack([t.base for t in types])
+    strategy = {}
+    for k, kind in enumerate(types):
+        distance = np.linalg.norm(bases - kind.base, axis=1)
+        distance[k] = np.inf
+        towards = rng.uniform(0.0, cfg.blend) * (bases[int(np.argmin(distance))] - kind.base)
+        strategy[kind.name] = towards + np.deg2rad(rng.normal(0.0, cfg.strategy_deg, len(GABICCINI26)))
     return GloveSubject(name, gain, offset, float(rng.normal(cfg.coupling, 0.05)), strategy)
 
 
@@ -151,8 +161,17 @@ def _dropouts(n: int, cfg: GloveLab, rng: np.random.Generator) -> np.ndarray:
     return lost
 
 
+def object_shapes(objects: tuple[LabObject, ...], cfg: GloveLab, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Each object's own offset (26,) radians within its grasp type, shared by all subjects."""
+    return {obj.name: np.deg2rad(rng.normal(0.0, cfg.object_deg, len(GABICCINI26))) for obj in objects}
+
+
 def simulate_glove_session(
-    subject: GloveSubject, objects: tuple[LabObject, ...], cfg: GloveLab, rng: np.random.Generator
+    subject: GloveSubject,
+    objects: tuple[LabObject, ...],
+    shapes: dict[str, np.ndarray],
+    cfg: GloveLab,
+    rng: np.random.Generator,
 ) -> GloveSession:
     lower, upper = human_limits(GABICCINI26)
     n_per = round(cfg.interval_s * cfg.rate_hz)
@@ -163,7 +182,8 @@ def simulate_glove_session(
         obj = objects[obj_index]
         kind = grasp_type(obj.grasp_type)
         coords = family_coordinates(obj, rng)
-        offset = subject.strategy[obj.grasp_type] + np.deg2rad(rng.normal(0.0, cfg.trial_noise_deg, len(GABICCINI26)))
+        noise = np.deg2rad(rng.normal(0.0, cfg.trial_noise_deg, len(GABICCINI26)))
+        offset = subject.strategy[obj.grasp_type] + shapes[obj.name] + noise
         final = np.clip(kind.posture(coords)[0] + offset, lower, upper)
         opened = coords.copy()
         opened[0] += PRESHAPE_OPENING

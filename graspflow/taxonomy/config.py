@@ -29,6 +29,14 @@ class EigenspaceSettings(StrictModel):
     n_jobs: int = Field(-1, description="threads that grow eigenspaces in parallel (-1: all cores); same result")
 
 
+class NamingSettings(StrictModel):
+    max_distance_deg: PositiveFloat | None = Field(
+        20.0,
+        description="an eigenspace whose nearest reference differs by more than this per joint (RMS) is "
+        "'unnamed'; null names every eigenspace after its nearest reference",
+    )
+
+
 class TaxonomyConfig(StrictModel):
     source: Literal["auto", "fit", "ingest"] = Field(
         "auto", description="joint_angles of the fit stage, of ingest (glove data), or fit if it exists"
@@ -45,6 +53,7 @@ class TaxonomyConfig(StrictModel):
     per_subject: bool = Field(True, description="one taxonomy per subject, as seed 000 does")
     eigenspaces: EigenspaceSettings = EigenspaceSettings()
     references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
+    naming: NamingSettings = NamingSettings()
     pca_components: PositiveInt = Field(5, description="the PCA baseline of seed 000 Fig. 5")
     truth: Literal["none", "lab", "lab/mocap", "lab/glove"] | ExistingFile = Field(
         "none",

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 from sklearn.cluster import KMeans
 from sklearn.decomposition import PCA
-from sklearn.metrics import adjusted_rand_score, homogeneity_completeness_v_measure
+from sklearn.metrics import adjusted_rand_score, homogeneity_completeness_v_measure, normalized_mutual_info_score
 from sklearn.mixture import GaussianMixture
 
 from graspflow.io.artifacts import Column, Table
@@ -19,6 +19,7 @@ from graspflow.taxonomy.references import ReferenceSet, distances_to_segment
 from graspflow.taxonomy.subspaces import rho_by_dimension
 
 IDENTITY = ["subject", "session", "trial", "frame"]
+UNNAMED = "unnamed"  # the label of an eigenspace that no reference posture is close to
 
 
 TAXONOMY_TABLES = ("eigenspaces", "eigenspace_basis", "assignments", "scores")
@@ -62,12 +63,20 @@ def _resolved_dimensions(X: np.ndarray, true: np.ndarray, rho_upgrade: float) ->
     return out
 
 
+def _purity(labels_true: np.ndarray, labels_found: np.ndarray) -> float:
+    """Fraction of postures whose cluster's most common true type is their own."""
+    table = pd.crosstab(labels_found, labels_true)
+    return float(table.max(axis=1).sum() / len(labels_true))
+
+
 def _scores(labels_true: np.ndarray, labels_found: np.ndarray) -> dict[str, float]:
     h, c, v = homogeneity_completeness_v_measure(labels_true, labels_found)
     return {
         "homogeneity": h,
         "completeness": c,
         "v_measure": v,
+        "purity": _purity(labels_true, labels_found),
+        "nmi": normalized_mutual_info_score(labels_true, labels_found),
         "adjusted_rand": adjusted_rand_score(labels_true, labels_found),
     }
 
@@ -99,6 +108,7 @@ def analyse_subject(
 
     rows, basis_rows, names, ranges = [], [], [], []
     matrix = references.matrix(joints)
+    fixed_joints = max(int(np.all(np.isfinite(matrix), axis=0).sum()), 1)
     true = postures["label"].to_numpy().astype(str)
     has_truth = bool(np.all(true != ""))
     resolved = _resolved_dimensions(X, true, model.thresholds_.rho_upgrade) if has_truth else {}
@@ -113,22 +123,31 @@ def analyse_subject(
         distance = distances_to_segment(matrix, model.means_[j], model.bases_[j], low, high)
         order = np.argsort(distance)
         best, second = references.entries[order[0]], references.entries[order[1]]
-        names.append(best.name)
+        # A name says which classical type the eigenspace is; none is close when even the nearest reference
+        # differs by more than max_distance_deg per joint (RMS over the joints the references fix).
+        per_joint_deg = float(np.rad2deg(distance[order[0]] / np.sqrt(fixed_joints)))
+        named = cfg.naming.max_distance_deg is None or per_joint_deg <= cfg.naming.max_distance_deg
+        label = best.name if named else UNNAMED
+        names.append(label)
         row = {
             "subject": subject,
             "eigenspace": j,
             "dimension": int(model.dimensions_[j]),
             "size": len(members),
             "rho": float(model.rho_[j]),
-            "taxonomy_label": best.name,
-            "taxonomy_source": best.taxonomy,
+            "taxonomy_label": label,
+            "taxonomy_source": best.taxonomy if named else "",
+            "nearest_label": best.name,
             "distance": float(distance[order[0]]),
+            "distance_per_joint_deg": per_joint_deg,
             "second_label": second.name,
             "second_distance": float(distance[order[1]]),
         }
         if has_truth:
             majority, purity = _majority(true[members])
-            row.update({"true_label": majority, "purity": purity, "name_matches_truth": best.answers_to(majority)})
+            row.update(
+                {"true_label": majority, "purity": purity, "name_matches_truth": named and best.answers_to(majority)}
+            )
             if family_dimensions is not None:
                 row["true_dimension"] = int(family_dimensions.get(majority, -1))
                 row["resolved_dimension"] = resolved[majority]
@@ -195,7 +214,12 @@ _COLUMNS = {
         "dimension": Column("", "number of directions (0 = a mean posture only)"),
         "size": Column("", "postures in the eigenspace after the final unification"),
         "rho": Column("rad", "RMS reconstruction error of its postures (seed 000 Eq. 2)"),
-        "taxonomy_label": Column("", "nearest reference posture (over the part of the eigenspace its postures span)"),
+        "taxonomy_label": Column(
+            "",
+            "nearest reference posture (over the part of the eigenspace its postures span); unnamed if none is close",
+        ),
+        "nearest_label": Column("", "the nearest reference posture, also for an unnamed eigenspace"),
+        "distance_per_joint_deg": Column("deg", "distance to the nearest reference as an RMS per joint it fixes"),
         "distance": Column("rad", "Euclidean distance to that reference over the joints it fixes (no wrist)"),
         "taxonomy_source": Column("", "the taxonomy the reference belongs to (cutkosky1989, feix2016)"),
         "second_label": Column("", "the second nearest reference posture"),
@@ -226,6 +250,8 @@ _COLUMNS = {
         "homogeneity": Column("", "1 = each cluster holds one true grasp type (on the postures kept)"),
         "completeness": Column("", "1 = each true grasp type lies in one cluster (on the postures kept)"),
         "adjusted_rand": Column("", "adjusted Rand index against the true grasp types"),
+        "purity": Column("", "fraction of postures whose cluster's most common true type is their own"),
+        "nmi": Column("", "normalised mutual information with the true grasp types (arithmetic mean)"),
         "dimension_match": Column("", "fraction of eigenspaces whose dimension equals their family's"),
         "dimension_match_resolved": Column("", "fraction whose dimension equals their type's resolved_dimension"),
         "kept_fraction": Column("", "postures in eigenspaces of order >= 1"),
