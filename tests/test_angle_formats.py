@@ -115,6 +115,40 @@ def test_mat_v73_cell_array_of_trials(tmp_path, runner):
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
 
 
+def test_mat_v73_struct_array_of_trials(tmp_path, runner):
+    """A v7.3 struct array: a group whose fields hold one object reference per element."""
+    rng = np.random.default_rng(9)
+    arrays = [_angles(rng, n, 3) for n in (15, 22)]
+    objects = ["mug", "pen"]
+
+    def write(f):
+        refs = f.create_group("#refs#")
+        trials = f.create_group("trials")
+        trials.attrs["MATLAB_class"] = np.bytes_("struct")
+        angle_refs, object_refs = [], []
+        for k, (array, name) in enumerate(zip(arrays, objects, strict=True)):
+            data = refs.create_dataset(f"a{k}", data=array.T)
+            data.attrs["MATLAB_class"] = np.bytes_("double")
+            angle_refs.append(data.ref)
+            text = refs.create_dataset(f"o{k}", data=np.array([ord(c) for c in name], dtype=np.uint16)[:, None])
+            text.attrs["MATLAB_class"] = np.bytes_("char")
+            object_refs.append(text.ref)
+        trials.create_dataset("angles", data=np.array(angle_refs, dtype=h5py.ref_dtype)[:, None])
+        trials.create_dataset("object", data=np.array(object_refs, dtype=h5py.ref_dtype)[:, None])
+
+    _write_mat73(tmp_path / "s73.mat", write)
+    code, stderr, table = _ingest(
+        runner,
+        tmp_path,
+        f"kind: joint_angles, path: s73.mat, units: deg, variable: trials, field: angles, object_field: object, "
+        f"rate_hz: 100, columns: {JOINTS}",
+    )
+    assert code == 0, stderr
+    for got, want in zip(_by_trial(table), arrays, strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    assert list(read_table(tmp_path / "run" / "ingest" / "trials.parquet").object) == objects
+
+
 def test_mat_with_the_wrong_number_of_axes_is_one_line(tmp_path, runner):
     scipy.io.savemat(tmp_path / "g.mat", {"data": np.zeros((10, 3, 2))})
     _bad(

@@ -39,6 +39,17 @@ class Piece:
     label: str | None = None
 
 
+@dataclass
+class Reading:
+    """What a source holds before conversion: its trials-to-be, rate (NaN: unknown), whether it carries its own
+    time stamps, and the units of its values (deg or rad)."""
+
+    pieces: list[Piece]
+    rate_hz: float
+    timed: bool
+    units: str
+
+
 def _names(source: JointAnglesSource) -> dict:
     """Source column -> joint (columns) or sensor (sensors) name."""
     mapping = source.mapping
@@ -60,9 +71,10 @@ def _check_joint_names(joints: list[str], where: str) -> None:
 
 
 # --- reading ---------------------------------------------------------------------------------------
-def _table(source: JointAnglesSource) -> tuple[pd.DataFrame, np.ndarray | None, float]:
-    """The source's table, its time stamps (None: not given) and its rate (NaN: unknown)."""
+def _table(source: JointAnglesSource) -> tuple[pd.DataFrame, np.ndarray | None, float, str]:
+    """The source's table, its time stamps (None: not given), its rate (NaN: unknown) and its angle units."""
     fmt, path = source.resolved_format, source.path
+    units = source.units
     if fmt == "mot":
         storage = read_mot(path)
         if storage.in_degrees is not None and source.units is not None:
@@ -73,12 +85,13 @@ def _table(source: JointAnglesSource) -> tuple[pd.DataFrame, np.ndarray | None, 
                     f"{path}: units: {source.units} but the header says inDegrees={header}",
                     hint="remove units: the .mot header states them",
                 )
+        units = units or ("rad" if storage.in_degrees is False else "deg")  # OpenSim's default is degrees
         frame = storage.table
         time_column = source.time_column or ("time" if "time" in frame.columns and source.rate_hz is None else None)
     elif fmt == "bvh":
         motion = read_bvh(path)
         n = len(motion.channels)
-        return motion.channels, np.arange(n) * motion.frame_time_s, 1.0 / motion.frame_time_s
+        return motion.channels, np.arange(n) * motion.frame_time_s, 1.0 / motion.frame_time_s, "deg"
     else:
         frame = read_angle_table(path, header=source.header, delimiter=source.delimiter)
         time_column = source.time_column
@@ -96,14 +109,14 @@ def _table(source: JointAnglesSource) -> tuple[pd.DataFrame, np.ndarray | None, 
     if time_column is not None:
         time = pd.to_numeric(frame[time_column], errors="coerce").to_numpy(np.float64)
         rate = float(1.0 / np.median(np.diff(time))) if len(time) > 1 else np.nan
-        return frame, time, source.rate_hz or rate
+        return frame, time, source.rate_hz or rate, units
     if source.rate_hz:
-        return frame, np.arange(len(frame)) / source.rate_hz, float(source.rate_hz)
-    return frame, None, np.nan
+        return frame, np.arange(len(frame)) / source.rate_hz, float(source.rate_hz), units
+    return frame, None, np.nan, units
 
 
-def _table_pieces(source: JointAnglesSource) -> tuple[list[Piece], float, bool]:
-    frame, time, rate = _table(source)
+def _table_pieces(source: JointAnglesSource) -> Reading:
+    frame, time, rate, units = _table(source)
     keys = list(_names(source))
     timed = time is not None
     time = time if timed else np.full(len(frame), np.nan)
@@ -138,7 +151,7 @@ def _table_pieces(source: JointAnglesSource) -> tuple[list[Piece], float, bool]:
                     first(source.label_column, rows, source.label),
                 )
             )
-        return pieces, rate, timed
+        return Reading(pieces, rate, timed, units)
     for seg in segment(time, source.segmentation, source.path):
         if seg.stop > seg.start:
             rows = np.arange(seg.start, seg.stop)
@@ -151,7 +164,7 @@ def _table_pieces(source: JointAnglesSource) -> tuple[list[Piece], float, bool]:
                     first(source.label_column, rows, seg.label or source.label),
                 )
             )
-    return pieces, rate, timed
+    return Reading(pieces, rate, timed, units)
 
 
 def _array_content(source: JointAnglesSource) -> tuple[object, dict]:
@@ -183,7 +196,7 @@ def _array_content(source: JointAnglesSource) -> tuple[object, dict]:
     return value[source.field], value
 
 
-def _array_pieces(source: JointAnglesSource) -> tuple[list[Piece], float, bool]:
+def _array_pieces(source: JointAnglesSource) -> Reading:
     content, fields = _array_content(source)
     path = source.path
     trials = split_trials(content, source.axes, path, f"'{source.variable}'")
@@ -229,11 +242,11 @@ def _array_pieces(source: JointAnglesSource) -> tuple[list[Piece], float, bool]:
                 rows = slice(seg.start, seg.stop)
                 part = values.iloc[rows].reset_index(drop=True)
                 pieces.append(Piece(subject, part, time[rows], seg.object or obj, seg.label or label))
-    return pieces, rate, False
+    return Reading(pieces, rate, False, source.units)
 
 
-def read_pieces(source: JointAnglesSource) -> tuple[list[Piece], float, bool]:
-    """Every trial-to-be of the source, its rate, and whether it has its own time stamps."""
+def read_pieces(source: JointAnglesSource) -> Reading:
+    """Every trial-to-be of the source, with its rate, time stamps and units."""
     if source.resolved_format in ("mat", "npz"):
         return _array_pieces(source)
     return _table_pieces(source)
@@ -247,7 +260,7 @@ def _numeric(raw: pd.DataFrame, where) -> pd.DataFrame:
         raise InputError(f"{where}: joint-angle columns must be numbers ({' '.join(str(exc).split())})") from exc
 
 
-def to_radians(source: JointAnglesSource, pieces: list[Piece]) -> tuple[list[str], list[pd.DataFrame]]:
+def to_radians(source: JointAnglesSource, pieces: list[Piece], units: str) -> tuple[list[str], list[pd.DataFrame]]:
     """Each piece's joint angles in radians, in the source's joint order."""
     names = _names(source)
     path = source.path
@@ -264,9 +277,6 @@ def to_radians(source: JointAnglesSource, pieces: list[Piece]) -> tuple[list[str
     stray = sorted((set(source.scale) | set(source.offset)) - set(joints))
     if stray:
         raise InputError(f"{path}: scale/offset name joint(s) {', '.join(stray)} that the source does not record")
-    units = source.units or ("deg" if source.resolved_format == "bvh" else None)
-    if units is None:  # .mot without units: its header decides
-        units = "deg" if read_mot(path).in_degrees is not False else "rad"
     to_rad = np.pi / 180.0 if units == "deg" else 1.0
     scale = np.array([source.scale.get(j, 1.0) for j in joints])
     offset = np.array([source.offset.get(j, 0.0) for j in joints])
@@ -292,8 +302,9 @@ def to_radians(source: JointAnglesSource, pieces: list[Piece]) -> tuple[list[str
 
 # --- into the tables ----------------------------------------------------------------------------------
 def ingest_joint_angles(source: JointAnglesSource, name: str, out: Collector) -> str:
-    pieces, rate, timed = read_pieces(source)
-    joints, angles = to_radians(source, pieces)
+    reading = read_pieces(source)
+    pieces, rate, timed = reading.pieces, reading.rate_hz, reading.timed
+    joints, angles = to_radians(source, pieces, reading.units)
     period = 1.0 / rate if np.isfinite(rate) else 0.0
     gaps = GapReport()
     n_frames, n_trials = 0, 0
