@@ -32,6 +32,17 @@ def _bad(runner, tmp_path, source: str, message: str):
     assert not (tmp_path / "run" / "ingest" / "joint_angles.parquet").exists()
 
 
+def _ingest_trials(runner, tmp_path, source: str, arrays) -> pd.DataFrame:
+    """Ingest one source and check that its trials, in order, are ``arrays`` (degrees) to 1e-9."""
+    code, stderr, table = _ingest(runner, tmp_path, source)
+    assert code == 0, stderr
+    trials = _by_trial(table)
+    assert len(trials) == len(arrays)
+    for got, want in zip(trials, arrays, strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    return table
+
+
 def _angles(rng, *shape):
     return rng.uniform(0.0, 60.0, shape)
 
@@ -68,15 +79,13 @@ def test_mat_struct_array_of_trials_with_labels(tmp_path, runner):
     ):
         trials[k] = (array, obj, grasp)
     scipy.io.savemat(tmp_path / "session.mat", {"session": {"trials": trials, "rate": 100.0}})
-    code, stderr, table = _ingest(
+    _ingest_trials(
         runner,
         tmp_path,
         "kind: joint_angles, path: session.mat, units: deg, variable: session.trials, field: angles, "
         f"object_field: object, label_field: grasp, subject: s1, rate_hz: 100, columns: {JOINTS}",
+        arrays,
     )
-    assert code == 0, stderr
-    for got, want in zip(_by_trial(table), arrays, strict=True):
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
     trials_table = read_table(tmp_path / "run" / "ingest" / "trials.parquet")
     assert list(trials_table.object) == ["mug", "ball", "pen"]
     assert list(trials_table.label) == ["wrap", "sphere", "tripod"]
@@ -107,12 +116,9 @@ def test_mat_v73_cell_array_of_trials(tmp_path, runner):
         cell.attrs["MATLAB_class"] = np.bytes_("cell")
 
     _write_mat73(tmp_path / "v73.mat", write)
-    code, stderr, table = _ingest(
-        runner, tmp_path, f"kind: joint_angles, path: v73.mat, units: deg, variable: trials, columns: {JOINTS}"
+    _ingest_trials(
+        runner, tmp_path, f"kind: joint_angles, path: v73.mat, units: deg, variable: trials, columns: {JOINTS}", arrays
     )
-    assert code == 0, stderr
-    for got, want in zip(_by_trial(table), arrays, strict=True):
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
 
 
 def test_mat_v73_struct_array_of_trials(tmp_path, runner):
@@ -137,15 +143,13 @@ def test_mat_v73_struct_array_of_trials(tmp_path, runner):
         trials.create_dataset("object", data=np.array(object_refs, dtype=h5py.ref_dtype)[:, None])
 
     _write_mat73(tmp_path / "s73.mat", write)
-    code, stderr, table = _ingest(
+    _ingest_trials(
         runner,
         tmp_path,
         f"kind: joint_angles, path: s73.mat, units: deg, variable: trials, field: angles, object_field: object, "
         f"rate_hz: 100, columns: {JOINTS}",
+        arrays,
     )
-    assert code == 0, stderr
-    for got, want in zip(_by_trial(table), arrays, strict=True):
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
     assert list(read_table(tmp_path / "run" / "ingest" / "trials.parquet").object) == objects
 
 
@@ -169,15 +173,13 @@ def test_npz_named_arrays_trials_first(tmp_path, runner):
     rng = np.random.default_rng(3)
     data = _angles(rng, 4, 25, 3)  # trials x frames x joints
     np.savez(tmp_path / "glove.npz", angles=data, time=np.arange(25) / 60.0)
-    code, stderr, table = _ingest(
+    _ingest_trials(
         runner,
         tmp_path,
         f"kind: joint_angles, path: glove.npz, units: deg, variable: angles, axes: [trial, frame, joint], "
         f"rate_hz: 60, columns: {JOINTS}",
+        data,
     )
-    assert code == 0, stderr
-    for got, want in zip(_by_trial(table), data, strict=True):
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
 
 
 def test_npz_without_the_array_is_one_line(tmp_path, runner):
