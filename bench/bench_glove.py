@@ -106,4 +106,14 @@ def glove_lab() -> list[Figure]:
             )
             for name in ("homogeneity", "completeness", "purity", "nmi", "adjusted_rand")
         ],
+        figure(
+            "glove_taxonomy_kept_fraction",
+            float(scores.loc["multiple_eigenspaces", "kept_fraction"]),
+            "",
+            higher_is_better=True,
+            baseline="all postures (what k-means and GMM assign)",
+            baseline_value=1.0,
+            notes="share of postures in eigenspaces of order >= 1; share in eigenspaces less than half pure: "
+            f"{scores.loc['multiple_eigenspaces', 'impure_share']:.3f}",
+        ),
     ]

@@ -79,6 +79,9 @@ def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
     majority = kept.groupby("eigenspace")["label"].agg(lambda labels: labels.value_counts().iloc[0]).sum()
     assert me.purity == pytest.approx(majority / len(kept), abs=1e-12)
     assert 0.0 < me.nmi <= 1.0 and me.nmi == pytest.approx(me.v_measure, abs=1e-12)
+    shares = kept.groupby("eigenspace")["label"].agg(lambda labels: labels.value_counts().iloc[0] / len(labels))
+    sizes = kept.groupby("eigenspace").size()
+    assert me.impure_share == pytest.approx(sizes[shares < 0.5].sum() / len(kept), abs=1e-12)
     # each eigenspace's basis: a mean and orthonormal directions
     basis = read_table(out / "eigenspace_basis.parquet")
     from graspflow.hand.joints import INNER_HAND_JOINTS

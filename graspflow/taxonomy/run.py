@@ -69,9 +69,18 @@ def _purity(labels_true: np.ndarray, labels_found: np.ndarray) -> float:
     return float(table.max(axis=1).sum() / len(labels_true))
 
 
+def _impure_share(labels_true: np.ndarray, labels_found: np.ndarray, below: float = 0.5) -> float:
+    """Share of postures in clusters whose most common true type makes up less than ``below`` of them."""
+    table = pd.crosstab(labels_found, labels_true)
+    sizes = table.sum(axis=1)
+    impure = table.max(axis=1) / sizes < below
+    return float(sizes[impure].sum() / len(labels_true))
+
+
 def _scores(labels_true: np.ndarray, labels_found: np.ndarray) -> dict[str, float]:
     h, c, v = homogeneity_completeness_v_measure(labels_true, labels_found)
     return {
+        "impure_share": _impure_share(labels_true, labels_found),
         "homogeneity": h,
         "completeness": c,
         "v_measure": v,
@@ -252,6 +261,7 @@ _COLUMNS = {
         "adjusted_rand": Column("", "adjusted Rand index against the true grasp types"),
         "purity": Column("", "fraction of postures whose cluster's most common true type is their own"),
         "nmi": Column("", "normalised mutual information with the true grasp types (arithmetic mean)"),
+        "impure_share": Column("", "share of postures in clusters less than half of one true grasp type"),
         "dimension_match": Column("", "fraction of eigenspaces whose dimension equals their family's"),
         "dimension_match_resolved": Column("", "fraction whose dimension equals their type's resolved_dimension"),
         "kept_fraction": Column("", "postures in eigenspaces of order >= 1"),
