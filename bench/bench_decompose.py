@@ -23,7 +23,7 @@ def _cups():
 
 
 def _one_core() -> None:
-    threadpool_limits(1)  # BLAS on one core, as the issue measures
+    threadpool_limits(1)  # BLAS on one core: the figure does not depend on the machine's core count
 
 
 @benchmark

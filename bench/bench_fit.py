@@ -35,7 +35,7 @@ def _recording(model: HandModel, n_frames: int, rate_hz: float, seed: int = 0) -
 @benchmark
 def fit_ekf_throughput() -> list[Figure]:
     layout, _ = load_layout("lab27")
-    layout = layout.select(list(layout.points)[:25])  # 25 markers, as the issue specifies
+    layout = layout.select(list(layout.points)[:25])  # 25 markers: a full hand marker set
     model = HandModel.create(layout)
     rate = 480.0
     positions = _recording(model, 20_000, rate)

@@ -57,7 +57,7 @@ def eigenspaces_2280() -> list[Figure]:
 
 @benchmark
 def eigenspaces_scaling() -> list[Figure]:
-    """1k, 10k and 100k postures; the 100k figure is the one the issue bounds (10 minutes)."""
+    """1k, 10k and 100k postures; the 100k figure has the bar (10 minutes)."""
     lines = []
     for n in (1_000, 10_000):
         seconds, model, _ = _timed_fit(n)

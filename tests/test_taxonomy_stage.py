@@ -67,7 +67,7 @@ def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
     # 114 grasp movements x 20 postures, every posture assigned or marked -1
     assert len(assignments) == 114 * 20 and set(assignments.step) == set(range(20))
     me = scores.loc["multiple_eigenspaces"]
-    assert me.homogeneity >= 0.9 and me.completeness >= 0.7  # the bar, on true angles
+    assert me.homogeneity >= 0.9 and me.completeness >= 0.7  # the taxonomy's bar, on true angles
     assert me.kept_fraction >= 0.5
     assert 8 <= len(spaces) <= 20 and set(spaces.dimension) <= {1, 2, 3}
     # the eigenspaces are named after Cutkosky's types, and mostly after their own grasp type
