@@ -29,8 +29,7 @@ from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26
 from graspflow.lab.config import GloveLab
 from graspflow.lab.grasp_types import REST, LabObject, family_coordinates, grasp_type
-from graspflow.lab.mocap import PRESHAPE_OPENING
-from graspflow.lab.movement import GraspTimeline, blend
+from graspflow.lab.movement import GraspTimeline
 
 # (sensor, the joint it bends with): the 18 sensors in the order the glove streams them.
 SENSORS: tuple[tuple[str, str], ...] = (
@@ -184,15 +183,9 @@ def simulate_glove_session(
         coords = family_coordinates(obj, rng)
         noise = np.deg2rad(rng.normal(0.0, cfg.trial_noise_deg, len(GABICCINI26)))
         offset = subject.strategy[obj.grasp_type] + shapes[obj.name] + noise
-        final = np.clip(kind.posture(coords)[0] + offset, lower, upper)
-        opened = coords.copy()
-        opened[0] += PRESHAPE_OPENING
-        entry = np.clip(kind.posture(opened)[0] + offset, lower, upper)
+        entry, final = kind.entry_and_final(coords, offset)
         timeline = GraspTimeline.sample(rng, cfg.picture_s, cfg.interval_s)
-        a = blend(t_local, timeline.preshape_start, timeline.closure_start)[:, None]
-        b = blend(t_local, timeline.closure_start, timeline.hold_start)[:, None]
-        c = blend(t_local, timeline.release_start, timeline.rest_start)[:, None]
-        angles = np.clip(rest + a * (entry - rest) + b * (final - entry) + c * (rest - final), lower, upper)
+        angles = np.clip(timeline.trajectory(t_local, rest, entry, final), lower, upper)
         glove = glove_angles(angles)
         blocks.append(np.rad2deg(glove))
         start = k * cfg.interval_s

@@ -28,6 +28,8 @@ from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26
 
 _INDEX = {name: k for k, name in enumerate(GABICCINI26)}
+# How far the preshape opens the hand beyond the final posture, in family units (size direction).
+PRESHAPE_OPENING = 1.5  # 4.5 cm wider than the object
 
 
 def _vector(**degrees: float) -> np.ndarray:
@@ -87,6 +89,16 @@ class GraspType:
         """Postures (n, 26) at family coordinates (n, dim), clipped to the joint limits."""
         lower, upper = human_limits(GABICCINI26)
         return np.clip(self.base + np.atleast_2d(coords) @ self.directions, lower, upper)
+
+    def entry_and_final(self, coords: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One grasp's preshape (the family at an aperture PRESHAPE_OPENING wider) and final posture, each
+        with the grasp's own offset (26,), inside the joint limits."""
+        lower, upper = human_limits(GABICCINI26)
+        opened = coords.copy()
+        opened[0] += PRESHAPE_OPENING
+        final = np.clip(self.posture(coords)[0] + offset, lower, upper)
+        entry = np.clip(self.posture(opened)[0] + offset, lower, upper)
+        return entry, final
 
 
 def _type(name, kind, base, *directions) -> GraspType:

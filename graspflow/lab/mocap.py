@@ -11,14 +11,12 @@ from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26
 from graspflow.lab.anatomy import LabHand, forward_kinematics, rotation_matrices, sample_hand
 from graspflow.lab.config import MocapLab
-from graspflow.lab.grasp_types import OBJECTS, REST, LabObject, family_coordinates, grasp_type
+from graspflow.lab.grasp_types import OBJECTS, PRESHAPE_OPENING, REST, LabObject, family_coordinates, grasp_type
 from graspflow.lab.movement import PHASE_NAMES, GraspTimeline, blend
 from graspflow.lab.skin import SkinParameters, lab_marker_layout, marker_positions, occlusion_mask, sample_skin
 
 REFERENCE_LABEL = "reference_flat"  # trials-table label of the flat-hand reference posture
 _FLEXION = [k for k, j in enumerate(GABICCINI26) if j.endswith(("mcp_flex", "pip_flex")) and not j.startswith("thumb")]
-# How far the preshape opens the hand beyond the final posture, in family units (size direction).
-PRESHAPE_OPENING = 1.5  # 4.5 cm wider than the object
 
 
 @dataclass(frozen=True)
@@ -132,15 +130,9 @@ def simulate_session(
         coords = family_coordinates(obj, rng)
         noise = np.deg2rad(rng.normal(0.0, cfg.trial_noise_deg, len(GABICCINI26)))
         offset = subject.posture_offset + session_offset + noise
-        final = np.clip(kind.posture(coords)[0] + offset, lower, upper)
-        opened = coords.copy()
-        opened[0] += PRESHAPE_OPENING
-        entry = np.clip(kind.posture(opened)[0] + offset, lower, upper)
+        entry, final = kind.entry_and_final(coords, offset)
         timeline = GraspTimeline.sample(rng, cfg.picture_s, cfg.interval_s)
-        a = blend(t_local, timeline.preshape_start, timeline.closure_start)[:, None]
-        b = blend(t_local, timeline.closure_start, timeline.hold_start)[:, None]
-        c = blend(t_local, timeline.release_start, timeline.rest_start)[:, None]
-        angles = rest + a * (entry - rest) + b * (final - entry) + c * (rest - final)
+        angles = timeline.trajectory(t_local, rest, entry, final)
         tremor = np.deg2rad(0.15) * np.sin(
             2 * np.pi * rng.uniform(8, 12) * t_local[:, None] + rng.uniform(0, 2 * np.pi, len(GABICCINI26))
         )
@@ -151,8 +143,9 @@ def simulate_session(
         world = forward_kinematics(subject.hand, angles, forearm)
         positions.append(marker_positions(subject.hand, markers, subject.skin, world, angles))
         phase = timeline.phases(t_local)
+        closing = blend(t_local, timeline.closure_start, timeline.hold_start)
         c1 = np.where(phase >= 2, coords[0], np.nan)
-        c1 = np.where(phase == 2, coords[0] + PRESHAPE_OPENING * (1 - b[:, 0]), c1)
+        c1 = np.where(phase == 2, coords[0] + PRESHAPE_OPENING * (1 - closing), c1)
         truth = {
             "trial": np.full(n_per, k + first_trial, dtype=np.int64),
             "frame": np.arange(n_per, dtype=np.int64),

@@ -38,6 +38,13 @@ class GraspTimeline:
             raise ValueError(f"interval of {interval_s} s is too short for a grasp after a {picture_s} s picture")
         return cls(preshape, closure, hold, release, rest)
 
+    def trajectory(self, t: np.ndarray, rest: np.ndarray, entry: np.ndarray, final: np.ndarray) -> np.ndarray:
+        """Joint angles (len(t), n) of the interval: rest -> entry (preshape) -> final (closure, hold) -> rest."""
+        a = blend(t, self.preshape_start, self.closure_start)[:, None]
+        b = blend(t, self.closure_start, self.hold_start)[:, None]
+        c = blend(t, self.release_start, self.rest_start)[:, None]
+        return rest + a * (entry - rest) + b * (final - entry) + c * (rest - final)
+
     def phases(self, t: np.ndarray) -> np.ndarray:
         """Phase index per time: 0 picture/rest-before, 1 preshape, 2 closure, 3 hold, 4 release, 5 rest."""
         edges = np.array(

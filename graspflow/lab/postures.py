@@ -10,10 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from graspflow.hand.joint_sets import human_limits
 from graspflow.hand.joints import GABICCINI26, INNER_HAND_JOINTS
 from graspflow.lab.grasp_types import OBJECTS, family_coordinates, grasp_type
-from graspflow.lab.mocap import PRESHAPE_OPENING
 from graspflow.lab.movement import minimum_jerk
 
 
@@ -26,7 +24,6 @@ def closing_postures(
     jitter_deg: float = 0.3,
 ) -> pd.DataFrame:
     """``movements`` x ``frames`` postures: ``movement``, ``step``, ``label`` and the 24 inner-hand joints."""
-    lower, upper = human_limits(GABICCINI26)
     inner = [GABICCINI26.index(j) for j in INNER_HAND_JOINTS]
     s = minimum_jerk(np.linspace(0.0, 1.0, frames))[:, None]
     offset = np.deg2rad(rng.normal(0.0, 3.0, len(GABICCINI26)))  # one subject
@@ -35,11 +32,8 @@ def closing_postures(
         obj = OBJECTS[rng.integers(len(OBJECTS))]
         kind = grasp_type(obj.grasp_type)
         coords = family_coordinates(obj, rng)
-        opened = coords.copy()
-        opened[0] += PRESHAPE_OPENING
         noise = offset + np.deg2rad(rng.normal(0.0, trial_noise_deg, len(GABICCINI26)))
-        final = np.clip(kind.posture(coords)[0] + noise, lower, upper)
-        entry = np.clip(kind.posture(opened)[0] + noise, lower, upper)
+        entry, final = kind.entry_and_final(coords, noise)
         path = entry + s * (final - entry) + np.deg2rad(rng.normal(0.0, jitter_deg, (frames, len(GABICCINI26))))
         blocks.append(path[:, inner])
         labels += [obj.grasp_type] * frames
