@@ -52,11 +52,11 @@ def glove_lab() -> list[Figure]:
     # Baseline: every sensor read with the glove's nominal gain and offset (no per-subject calibration).
     nominal = []
     for source in sources:
-        counts = pd.read_csv(source.path, sep=r"\s+", header=None).iloc[:, 2:].to_numpy()
-        degrees = (counts - NOMINAL_OFFSET_COUNTS) * NOMINAL_GAIN_DEG_PER_COUNT
+        log = pd.read_csv(source.path, sep=r"\s+", header=None)  # tick, time, 18 counts
+        degrees = (log.iloc[:, 2:].to_numpy() - NOMINAL_OFFSET_COUNTS) * NOMINAL_GAIN_DEG_PER_COUNT
         frame = pd.DataFrame(np.deg2rad(degrees), columns=list(GLOVE_JOINTS))
         frame["subject"] = source.subject
-        frame["time_s"] = pd.read_csv(source.path, sep=r"\s+", header=None).iloc[:, 1].to_numpy()
+        frame["time_s"] = log.iloc[:, 1].to_numpy()
         nominal.append(frame)
     nominal_rms = _rms_against_truth(pd.concat(nominal, ignore_index=True), truth)
 

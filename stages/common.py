@@ -115,7 +115,8 @@ def not_built_app(stage: str, planned: str) -> typer.Typer:
         from graspflow.errors import StageNotBuiltError
 
         raise StageNotBuiltError(
-            f"grasp-{stage}: the {stage} stage is not built yet in graspflow {graspflow.__version__} (planned: {planned})"
+            f"grasp-{stage}: the {stage} stage is not built yet in graspflow {graspflow.__version__} "
+            f"(planned: {planned})"
         )
 
     return app

@@ -6,6 +6,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pandas as pd
+import pytest
 import scipy.io
 
 from graspflow.io.artifacts import read_provenance, read_table
@@ -222,25 +223,26 @@ def test_column_index_beyond_the_file_is_one_line(tmp_path, runner):
     )
 
 
-def test_raw_counts_declared_as_degrees_say_so(tmp_path, runner):
-    """Raw 0-1000 values with units: deg: the hint asks for a calibration, not for units: deg again."""
-    (tmp_path / "g.csv").write_text("a,b\n" + "\n".join(f"{v},{v / 2}" for v in range(100, 1000, 50)))
+@pytest.mark.parametrize(
+    ("units", "values", "peak", "hint"),
+    [
+        # raw 0-1000 counts declared as degrees: the hint asks for a calibration, not for units: deg again
+        (
+            "deg",
+            range(100, 1000, 50),
+            "950 deg",
+            "raw sensor values need scale/offset, or sensors with a calibration table",
+        ),
+        ("rad", range(10, 90, 5), "85 rad", "are degrees declared as radians? set units: deg for this source"),
+    ],
+)
+def test_implausible_angles_get_the_hint_that_fits_the_declared_units(tmp_path, runner, units, values, peak, hint):
+    (tmp_path / "g.csv").write_text("a,b\n" + "\n".join(f"{v},{v / 2}" for v in values))
     _bad(
         runner,
         tmp_path,
-        "kind: joint_angles, path: g.csv, units: deg, columns: {a: index_mcp_flex, b: index_pip_flex}",
-        "angles up to 950 deg are not joint angles (hint: raw sensor values need scale/offset, or sensors with a "
-        "calibration table)",
-    )
-
-
-def test_degrees_declared_as_radians_say_so(tmp_path, runner):
-    (tmp_path / "g.csv").write_text("a,b\n" + "\n".join(f"{v},{v / 2}" for v in range(10, 90, 5)))
-    _bad(
-        runner,
-        tmp_path,
-        "kind: joint_angles, path: g.csv, units: rad, columns: {a: index_mcp_flex, b: index_pip_flex}",
-        "(hint: are degrees declared as radians? set units: deg for this source)",
+        f"kind: joint_angles, path: g.csv, units: {units}, columns: {{a: index_mcp_flex, b: index_pip_flex}}",
+        f"angles up to {peak} are not joint angles (hint: {hint})",
     )
 
 

@@ -449,3 +449,14 @@ def test_reference_distance_leaves_joints_the_references_do_not_fix_free():
     # along the fixed joints the line is (0.6 c, 0): c = 0.5 meets the first at distance 0.2; the second
     # needs c = 5 but the members reach c = 1 only: 3.0 - 0.6
     assert d == pytest.approx([0.2, 2.4])
+
+
+def test_purity_and_impure_share_of_a_known_clustering():
+    from graspflow.taxonomy.run import _scores
+
+    true = np.array(["A", "A", "B", "A", "B", "C"])
+    found = np.array([0, 0, 0, 1, 1, 1])  # cluster 0: two thirds A; cluster 1: a third each
+    scores = _scores(true, found)
+    assert scores["purity"] == pytest.approx(3 / 6)
+    assert scores["impure_share"] == pytest.approx(3 / 6)  # cluster 1 is under half pure
+    assert _scores(true, np.array([0, 0, 1, 0, 1, 2]))["impure_share"] == 0.0

@@ -58,7 +58,7 @@ def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: Deco
         angles = angles.drop(columns=[c for c in angles.columns if c in GABICCINI26 and c not in CONTACTPOSE23])
     chosen = choose_joints(angles, selection.joints, "decompose")
     joints = chosen.joints
-    if selection.selection == "all" or cfg.postures.source == "keypoint_angles":
+    if selection.selection == "all" or selection.source == "keypoint_angles":
         # ContactPose keypoint angles are one static posture per grasp already.
         values = angles[list(joints)].to_numpy(dtype=float)
         complete = np.isfinite(values).all(axis=1)

@@ -104,9 +104,7 @@ def known_limits(joints: Iterable[str]) -> tuple[np.ndarray, np.ndarray]:
     encoders, whose ranges their data sets do not state)."""
     joints = tuple(joints)
     human = joint_set("gabiccini26")
-    lower = np.full(len(joints), -np.inf)
-    upper = np.full(len(joints), np.inf)
-    for k, joint in enumerate(joints):
-        if joint in human:
-            lower[k], upper[k] = (float(v[0]) for v in human.limits([joint]))
+    lower, upper = np.full(len(joints), -np.inf), np.full(len(joints), np.inf)
+    known = [k for k, joint in enumerate(joints) if joint in human]
+    lower[known], upper[known] = human.limits([joints[k] for k in known])
     return lower, upper

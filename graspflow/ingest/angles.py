@@ -4,7 +4,6 @@ each source records, its units (or its calibration from raw sensor values) and i
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -344,9 +343,3 @@ def ingest_joint_angles(source: JointAnglesSource, name: str, out: Collector) ->
         f"{name}: {n_frames} frames x {how}{len(joints)} joints, {n_trials} trial(s); "
         f"gaps: {gaps.describe(source.gaps.max_frames)}"
     )
-
-
-def iter_angle_files(source: JointAnglesSource) -> Iterator:
-    yield source.path
-    if source.calibration is not None:
-        yield source.calibration

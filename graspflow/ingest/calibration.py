@@ -31,10 +31,6 @@ class Calibration:
     def joints(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(self.rows["joint"]))
 
-    @property
-    def sensors(self) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(self.rows["sensor"]))
-
     def matrix(self, subject: str, sensors: list[str]) -> tuple[np.ndarray, np.ndarray]:
         """(gain G (n_joints, n_sensors), bias b (n_joints,)) with angles = raw @ G.T - b for ``subject``."""
         key = (subject, tuple(sensors))

@@ -99,13 +99,14 @@ def _majority(labels: np.ndarray) -> tuple[str, float]:
 def analyse_subject(
     subject: str,
     postures: pd.DataFrame,
+    joints: tuple[str, ...],
     cfg: TaxonomyConfig,
     references: ReferenceSet,
     seed: int,
     family_dimensions: dict[str, int] | None,
 ) -> tuple[SubjectTaxonomy, dict[str, pd.DataFrame]]:
-    """Multiple Eigenspaces on one subject's postures, named after the reference set, with baselines."""
-    joints = tuple(c for c in postures.columns if c not in (*IDENTITY, "step", "label"))
+    """Multiple Eigenspaces on one subject's postures over ``joints``, named after the reference set, with
+    baselines."""
     X = postures[list(joints)].to_numpy(dtype=float)
     movements = postures.groupby(["session", "trial"], sort=False).ngroup().to_numpy()
     model = _estimator(cfg).fit(X, groups=movements)
@@ -300,7 +301,7 @@ def build_taxonomy(
         summary.append(sample.describe_skipped(cfg.frames_per_movement))
     for subject, group in progress(list(postures.groupby("subject", sort=True))):
         result, parts = analyse_subject(
-            str(subject), group.reset_index(drop=True), cfg, references, seed, family_dimensions
+            str(subject), group.reset_index(drop=True), chosen.joints, cfg, references, seed, family_dimensions
         )
         subjects.append(result)
         for name, frame in parts.items():
