@@ -4,6 +4,14 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 CONFIG ?= configs/default.yaml
+# Robot hand models: a Menagerie checkout beside the repository when there is one (machines without
+# internet), else the mujoco-menagerie package downloads them.
+SHARED_MENAGERIE := $(abspath $(or $(GRASPFLOW_SHARED),..)/$(if $(GRASPFLOW_SHARED),,shared/)models/menagerie)
+ifeq ($(MENAGERIE_ROOT),)
+ifneq ($(wildcard $(SHARED_MENAGERIE)),)
+export MENAGERIE_ROOT := $(SHARED_MENAGERIE)
+endif
+endif
 
 .PHONY: install test test-slow lint bench reproduce-paper clean
 

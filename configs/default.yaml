@@ -36,3 +36,6 @@ decompose:
   postures: {selection: final, joints: inner}   # seed 001's hand joints, no wrist
   temporal: {subject: icub, primitives: 3, clusters: 7}
   multimodal: {path: ../data/lab/cups/multimodal.parquet}
+map:
+  hands: [shadow, allegro, leap]   # MuJoCo Menagerie models: $MENAGERIE_ROOT, else the mujoco-menagerie package
+  methods: [joint, position, vector]

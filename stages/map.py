@@ -1,8 +1,133 @@
-"""grasp-map: not built yet; the command exists so that scripts and docs can name it."""
+"""grasp-map: fitted human postures, synergies and grasp types -> robot hand postures (Shadow, Allegro, LEAP)."""
 
-from stages.common import not_built_app
+from __future__ import annotations
 
-app = not_built_app("map", "Map stage: synergies and postures onto robot hands")
+from graspflow.errors import InputError
+from graspflow.io.artifacts import Table
+from graspflow.map.config import MapConfig
+from graspflow.map.figures import FIGURES
+from graspflow.map.run import (
+    MAP_TABLES,
+    Retargeter,
+    final_postures,
+    map_grasp_types,
+    map_postures,
+    map_sequences,
+    map_synergies,
+    retarget_errors,
+)
+from graspflow.pipeline.contract import FileInput, Input, Outputs, Stage, StageContext, StageResult, TableInput
+from graspflow.postures.joints import recorded_joints
+from graspflow.robot.hand import load_hand
+from graspflow.robot.human import HumanHand
+from graspflow.robot.registry import hand_spec, locate_model
+from stages.common import joint_angles_input, single_stage_app
+
+
+def _model_files(config) -> list[Input]:
+    cfg = config.map
+    items = []
+    for name in cfg.hands:
+        spec = hand_spec(name)
+        if spec.model.builder is None:
+            items.append(FileInput(locate_model(spec, path=cfg.models.get(name), menagerie_root=cfg.menagerie_root)))
+    return items
+
+
+def reads(config) -> list[Input]:
+    cfg = config.map
+    items: list[Input] = [
+        joint_angles_input(config, cfg.source),
+        TableInput("ingest", "trials"),
+        TableInput("fit", "calibration"),  # its subjects' models are fit/models/<subject>.xml
+    ]
+    if cfg.synergies is not None:
+        items.append(TableInput("decompose", "synergies", required=False))
+    if cfg.grasp_types:
+        items += [TableInput("taxonomy", "eigenspaces", required=False)]
+        items += [TableInput("taxonomy", "eigenspace_basis", required=False)]
+    return items + _model_files(config)
+
+
+def run(ctx: StageContext) -> StageResult:
+    cfg: MapConfig = ctx.section
+    source = joint_angles_input(ctx.config, cfg.source)
+    angles = ctx.read(source.stage, source.table)
+    trials = ctx.read("ingest", "trials")
+    models_dir = ctx.input_path(TableInput("fit", "calibration")).parent / "models"
+    joints, _ = recorded_joints(angles)
+    subjects = sorted(set(angles["subject"].astype(str)))
+    humans = {}
+    for subject in subjects:
+        path = models_dir / f"{subject}.xml"
+        if not path.is_file():
+            raise InputError(f"map: no fitted hand model {path}", hint="run the fit stage")
+        humans[subject] = HumanHand.from_file(path)
+    postures = final_postures(angles, trials, joints, cfg)
+    if not len(postures):
+        raise InputError("map: no grasp postures to map (every trial excluded or too short)")
+    retargeters = {
+        name: Retargeter(load_hand(name, path=cfg.models.get(name), menagerie_root=cfg.menagerie_root), cfg)
+        for name in cfg.hands
+    }
+    scales = {name: r.hand.scale for name, r in retargeters.items()}
+    robot_postures, notes = map_postures(
+        postures,
+        joints,
+        humans,
+        retargeters,
+        cfg.methods,
+        ctx.progress("map hands x methods", len(cfg.hands) * len(cfg.methods)),
+    )
+    errors = retarget_errors(robot_postures, scales)
+    tables = {"robot_postures": Table(robot_postures), "retarget_errors": Table(errors)}
+    if cfg.synergies is not None and ctx.has("decompose", "synergies"):
+        tables["robot_synergies"] = Table(
+            map_synergies(ctx.read("decompose", "synergies"), retargeters, cfg.methods, cfg)
+        )
+    if cfg.grasp_types and ctx.has("taxonomy", "eigenspaces") and ctx.has("taxonomy", "eigenspace_basis"):
+        grasp_types = map_grasp_types(
+            ctx.read("taxonomy", "eigenspaces"),
+            ctx.read("taxonomy", "eigenspace_basis"),
+            humans,
+            retargeters,
+            cfg.methods,
+        )
+        tables["robot_grasp_types"] = Table(grasp_types)
+    if cfg.sequences.trials:
+        tables["robot_sequences"] = Table(map_sequences(angles, postures, joints, humans, retargeters, cfg))
+    summary = [
+        f"{len(postures)} final postures of {len(subjects)} subject(s) onto {', '.join(cfg.hands)} "
+        f"by {', '.join(cfg.methods)}",
+        *(f"{name}: scale {r.hand.alignment.derivation}" for name, r in retargeters.items()),
+        *(
+            f"{row.hand}/{row.method}: tip error median {row.tip_error_median_m * 1000:.2f} mm, "
+            f"95th {row.tip_error_p95_m * 1000:.2f} mm, precision grasps kept {row.precision_kept:.0%}"
+            for row in errors.itertuples()
+        ),
+        *notes,
+    ]
+    tables = {name: table for name, table in tables.items() if len(table.frame)}
+    return StageResult(tables, summary)
+
+
+STAGE = Stage(
+    name="map",
+    code_version="1",
+    section=MapConfig,
+    reads=reads,
+    writes=Outputs(tables=MAP_TABLES),
+    run=run,
+    figures=FIGURES,
+    help=(
+        "Map human grasps onto robot hands (Shadow, Allegro, LEAP from MuJoCo Menagerie): each grasp's final "
+        "posture by the registry's joint table, by fingertip positions (damped least squares on mj_jacSite) and "
+        "by DexPilot-style vectors; synergies and named eigenspaces too. Reads <run_dir>/fit (joint_angles and "
+        "models/<subject>.xml), decompose synergies and taxonomy eigenspaces; writes <run_dir>/map/robot_postures, "
+        "robot_synergies, robot_grasp_types, robot_sequences, retarget_errors and figures."
+    ),
+)
+app = single_stage_app(STAGE)
 
 
 def main() -> None:

@@ -16,16 +16,26 @@ def _shared_root() -> Path:
     return Path(os.environ.get("GRASPFLOW_SHARED", REPO.parent / "shared"))
 
 
-@pytest.fixture(scope="session")
-def shared_data() -> Path:
-    """``../shared/data`` (or ``$GRASPFLOW_SHARED/data``); skip without it, fail in CI."""
-    data = _shared_root() / "data"
-    if not data.is_dir():
-        reason = f"real recordings not found at {data} (set GRASPFLOW_SHARED to the shared folder)"
+def _shared_folder(folder: Path, what: str) -> Path:
+    """``folder`` of the shared data; skip without it, fail when GRASPFLOW_REQUIRE_SHARED=1 (CI)."""
+    if not folder.is_dir():
+        reason = f"{what} not found at {folder} (set GRASPFLOW_SHARED to the shared folder)"
         if os.environ.get("GRASPFLOW_REQUIRE_SHARED") == "1":
             pytest.fail(reason + " and GRASPFLOW_REQUIRE_SHARED=1")
         pytest.skip(reason)
-    return data
+    return folder
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """``../shared/data`` (or ``$GRASPFLOW_SHARED/data``)."""
+    return _shared_folder(_shared_root() / "data", "real recordings")
+
+
+@pytest.fixture(scope="session")
+def menagerie_root() -> Path:
+    """The MuJoCo Menagerie hand folders of ``../shared/models`` (no network here)."""
+    return _shared_folder(_shared_root() / "models" / "menagerie", "robot hand models")
 
 
 @pytest.fixture

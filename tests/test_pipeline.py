@@ -80,7 +80,7 @@ def test_stage_selection_options(project, runner, monkeypatch):
     assert "ingest: up to date" in _run(runner, config, "--until", "ingest")
     for args, message in [
         (["--only", "fitt"], "--only fitt: unknown stage"),
-        (["--until", "map"], "--until map: the map stage is not built yet"),
+        (["--until", "simulate"], "--until simulate: the simulate stage is not built yet"),
     ]:
         result = runner.invoke(app, ["run", str(config), *args])
         assert result.exit_code == 2 and message in result.stderr
@@ -103,7 +103,7 @@ def test_inspect_prints_schema_rows_and_provenance(project, runner, monkeypatch)
     assert prov["columns"]["hand_top_x"]["unit"] == "m"
 
 
-@pytest.mark.parametrize("stage", ["map", "simulate"])
+@pytest.mark.parametrize("stage", ["simulate"])
 def test_stages_not_built_yet_exit_2_with_a_clear_line(stage, tmp_path):
     exe = __import__("pathlib").Path(sys.executable).parent / f"grasp-{stage}"
     (tmp_path / "c.yaml").write_text("{}\n")

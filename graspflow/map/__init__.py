@@ -1,0 +1,1 @@
+"""The map stage: human postures, synergies and grasp types onto robot hands."""

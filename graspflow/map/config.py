@@ -1,0 +1,71 @@
+"""The ``map:`` config section: which robot hands, which retargeting methods, which human data."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt, field_validator
+
+from graspflow.config.types import ResolvedPath, StrictModel
+from graspflow.robot.registry import known_hands
+
+Method = Literal["joint", "position", "vector"]
+
+
+class SolverSettings(StrictModel):
+    damping: PositiveFloat = Field(1e-3, description="initial Levenberg-Marquardt damping (metres)")
+    max_iterations: PositiveInt = 100
+    tolerance: PositiveFloat = Field(1e-7, description="stop when every tip is this close (metres)")
+    smoothness: NonNegativeFloat = Field(
+        1e-3, description="sequences: weight of |q - q_previous|^2 (m^2/rad^2) against the squared tip errors"
+    )
+
+
+class VectorSettings(StrictModel):
+    """DexPilot's inter-finger vectors and its pinch term (Handa et al. 2020)."""
+
+    finger_weight: PositiveFloat = Field(1.0, description="weight of the thumb-to-finger vectors beside the tips")
+    pinch: bool = Field(True, description="pull thumb and finger together when the human pinches")
+    pinch_distance_m: PositiveFloat = Field(0.02, description="a human thumb-finger distance below this is a pinch")
+    pinch_weight: PositiveFloat = Field(3.0, description="weight of a pinching pair's vector")
+
+
+class SynergySettings(StrictModel):
+    methods: list[str] = Field(["pca"], description="decompose methods whose components are mapped")
+    components: PositiveInt = Field(3, description="components 1..n of each method")
+    amplitude: PositiveFloat = Field(
+        1.0, description="c = amplitude * the largest |coefficient| the data gave the component"
+    )
+
+
+class SequenceSettings(StrictModel):
+    trials: int = Field(2, ge=0, description="grasp trials per subject retargeted frame by frame (0: none)")
+    rate_hz: PositiveFloat = Field(60.0, description="the rate the human movement is resampled to")
+
+
+class MapConfig(StrictModel):
+    hands: list[str] = Field(["shadow", "allegro", "leap"], description="hands of the registry")
+    methods: list[Method] = Field(["joint", "position", "vector"])
+    source: Literal["auto", "fit", "ingest"] = Field("auto", description="whose joint_angles are mapped")
+    exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
+    menagerie_root: ResolvedPath | None = Field(
+        None, description="a Menagerie checkout (else $MENAGERIE_ROOT, else the mujoco-menagerie package)"
+    )
+    models: dict[str, ResolvedPath] = Field({}, description="hand -> a model file used instead of Menagerie's")
+    solver: SolverSettings = SolverSettings()
+    vector: VectorSettings = VectorSettings()
+    synergies: SynergySettings | None = SynergySettings()
+    grasp_types: bool = Field(True, description="map each named eigenspace's mean and 1-D ends")
+    sequences: SequenceSettings = SequenceSettings()
+    figure_grasps: PositiveInt = Field(10, description="grasps drawn human beside robot")
+
+    @field_validator("hands")
+    @classmethod
+    def _known(cls, hands: list[str]) -> list[str]:
+        known = known_hands()
+        unknown = [h for h in hands if h not in known]
+        if unknown:
+            raise ValueError(f"unknown hand {unknown[0]!r} (known: {', '.join(known)})")
+        if not hands:
+            raise ValueError("name at least one hand")
+        return hands

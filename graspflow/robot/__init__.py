@@ -1,0 +1,1 @@
+"""Robot hands: the registry of hand descriptions, procedurally built hands and retargeting onto them."""

@@ -1,0 +1,212 @@
+"""Retargeting onto robot hands: tip round trips, limits, human tips, joint tables, the map functions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from graspflow.errors import ConfigError, InputError
+from graspflow.hand.joints import OPENPOSE21
+from graspflow.hand.keypoints import keypoint_layout
+from graspflow.hand.mjcf import to_mjcf
+from graspflow.hand.model import HandGeometry, HandModel, human_tree
+from graspflow.map.config import MapConfig
+from graspflow.map.run import Retargeter, map_synergies, retarget_errors
+from graspflow.robot.hand import load_hand
+from graspflow.robot.human import HumanHand
+from graspflow.robot.registry import DIGITS, hand_spec
+from graspflow.robot.retarget import TipSolver
+
+MENAGERIE_HANDS = ("shadow", "allegro", "leap")
+
+
+@pytest.fixture(scope="module")
+def hands(menagerie_root):
+    return {name: load_hand(name, menagerie_root=menagerie_root) for name in MENAGERIE_HANDS}
+
+
+@pytest.mark.shared
+@pytest.mark.parametrize("name", MENAGERIE_HANDS)
+def test_round_trip_of_reachable_tips(hands, name):
+    """Postures sampled in the limits, their tips retargeted from the mid posture: the tips come back."""
+    hand = hands[name]
+    rng = np.random.default_rng(3)
+    postures = np.tile(hand.rest, (150, 1))
+    postures[:, hand.free] = rng.uniform(hand.lower[hand.free], hand.upper[hand.free], (150, len(hand.free)))
+    targets = np.array([hand.tips(q) for q in postures])
+    solved, errors = TipSolver(hand).solve_many(targets, hand.mid)
+    assert np.median(errors) <= 1e-4
+    assert np.percentile(errors, 95) <= 1e-3
+    assert np.all(solved >= hand.lower - 1e-9) and np.all(solved <= hand.upper + 1e-9)
+
+
+@pytest.mark.shared
+def test_unreachable_targets_stay_inside_the_limits(hands):
+    hand = hands["allegro"]
+    far = hand.tips(hand.mid) + np.array([0.5, 0.0, 0.0])  # half a metre beyond every fingertip
+    q, errors = TipSolver(hand).solve_many(far[None], hand.mid)
+    assert np.all(q >= hand.lower - 1e-9) and np.all(q <= hand.upper + 1e-9)
+    assert np.all(errors > 0.3)
+
+
+def test_human_tips_equal_the_model_tip_keypoints():
+    """The ends of the distal capsules of the exported MJCF are graspflow's tip keypoints, to 1e-9 m."""
+    geometry = HandGeometry.nominal(0.19)
+    model = HandModel.create(keypoint_layout(geometry), geometry)
+    human = HumanHand(__import__("mujoco").MjModel.from_xml_string(to_mjcf(model)), "nominal")
+    tree = human_tree()
+    lower, upper = tree.bounds()
+    rng = np.random.default_rng(5)
+    q = np.zeros((20, len(tree)))
+    q[:, 8:] = rng.uniform(lower[8:], upper[8:], (20, len(tree) - 8))  # root pose and wrist at zero
+    keypoints = model.points(q)
+    tips = [OPENPOSE21.index(f"{d}_4") for d in DIGITS]
+    ours = human.tips(q[:, 6:], tree.joints[6:])
+    np.testing.assert_allclose(ours, keypoints[:, tips], atol=1e-9)
+    moved = q.copy()
+    moved[:, 6:8] = [0.4, -0.2]  # the wrist moves the palm, not the tips in the palm frame
+    np.testing.assert_allclose(human.tips(moved[:, 6:], tree.joints[6:]), ours, atol=1e-9)
+
+
+@pytest.mark.shared
+@pytest.mark.parametrize("name", MENAGERIE_HANDS)
+def test_joint_table_flexes_and_spreads_like_the_human(hands, name):
+    """Each finger joint of the table moves the robot's tip the way the human joint moves the human tip
+    (flexion palmar, abduction radial), so that the table has no sign or order mix-up."""
+    hand = hands[name]
+    human = HumanHand.nominal(0.185)
+    table = Retargeter(hand, MapConfig()).table
+    base_angles = {j: 0.0 for j in human.joints}
+    base_angles |= {f"{d}_mcp_flex": 0.5 for d in ("index", "middle", "ring", "little")}
+    joints = tuple(base_angles)
+    base = np.array([list(base_angles.values())])
+    for digit in ("index", "middle", "ring"):
+        for joint, axis in ((f"{digit}_mcp_flex", 2), (f"{digit}_pip_flex", 2), (f"{digit}_mcp_abd", 1)):
+            moved = base.copy()
+            moved[0, joints.index(joint)] += 0.1
+            human_move = np.diff(human.tips(np.vstack([base, moved]), joints)[:, DIGITS.index(digit)], axis=0)[0]
+            q, _ = table.apply(hand, np.vstack([base, moved]), joints)
+            robot_tips = hand.alignment.to_human(np.array([hand.tips(p) for p in q]))
+            robot_move = np.diff(robot_tips[:, hand.digits.index(digit)], axis=0)[0]
+            assert np.sign(robot_move[axis]) == np.sign(human_move[axis]), (name, joint)
+
+
+@pytest.mark.shared
+def test_shadow_tendon_control_is_the_sum_of_j1_and_j2(hands):
+    hand = hands["shadow"]
+    q = hand.mid.copy()
+    q[hand.joints.index("rh_FFJ1")], q[hand.joints.index("rh_FFJ2")] = 0.3, 0.5
+    ctrl = dict(zip(hand.actuators, hand.ctrl(q), strict=True))
+    assert ctrl["rh_A_FFJ0"] == pytest.approx(0.8, abs=1e-12)
+    assert ctrl["rh_A_FFJ3"] == pytest.approx(q[hand.joints.index("rh_FFJ3")], abs=1e-12)
+
+
+@pytest.mark.shared
+def test_the_scale_is_the_ratio_of_middle_fingers(hands):
+    for hand in hands.values():
+        middle = hand.digits.index("middle")
+        base = hand.model.joint(hand.spec.digits["middle"].base_joint).id
+        hand.tips(hand.rest)
+        length = np.linalg.norm(hand.data.site_xpos[hand.site_ids[middle]] - hand.data.xanchor[base])
+        assert hand.scale == pytest.approx(length / 0.0962, rel=1e-9)
+        straight = hand.alignment.to_human(hand.tips(hand.rest))[middle]
+        np.testing.assert_allclose(straight[1:], 0.0, atol=1e-12)  # on the human middle finger's line
+    assert 0.95 < hands["shadow"].scale < 1.2  # the Shadow hand is about human-sized
+
+
+@pytest.mark.shared
+def test_position_beats_the_joint_table(hands):
+    """Human postures of the nominal hand: position retargeting's tips are at most half as far from the
+    targets as the joint table's (median)."""
+    human = HumanHand.nominal(0.185)
+    rng = np.random.default_rng(2)
+    tree = human_tree()
+    joints = tree.joints[6:]
+    lower, upper = tree.bounds()
+    angles = 0.6 * rng.uniform(lower[6:], upper[6:], (30, len(joints)))
+    tips = human.tips(angles, joints)
+    for name in MENAGERIE_HANDS:
+        retargeter = Retargeter(hands[name], MapConfig())
+        errors = {}
+        for method in ("joint", "position"):
+            q, _ = retargeter.map(method, angles, joints, tips)
+            robot = retargeter.tips_at_alignment(q)
+            errors[method] = np.median(np.linalg.norm(robot - retargeter.targets(tips), axis=2))
+        assert errors["position"] <= 0.5 * errors["joint"], name
+
+
+def test_unknown_hand_lists_the_known_ones():
+    with pytest.raises(ConfigError, match="known: allegro, leap, shadow"):
+        hand_spec("robonaut")
+    with pytest.raises(ValueError, match="unknown hand 'robonaut'"):
+        MapConfig(hands=["robonaut"])
+
+
+def test_missing_model_names_the_root(tmp_path):
+    with pytest.raises(InputError, match=f"MENAGERIE_ROOT={tmp_path}"):
+        load_hand("allegro", menagerie_root=tmp_path)
+    with pytest.raises(InputError, match="no model file"):
+        load_hand("allegro", path=tmp_path / "nope.xml")
+
+
+@pytest.mark.shared
+def test_a_table_joint_the_model_lacks_is_one_line(menagerie_root):
+    spec = hand_spec("allegro").model_copy(update={"fixed_joints": ("no_such_joint",)})
+    with pytest.raises(InputError, match="no joint 'no_such_joint'"):
+        load_hand("allegro", menagerie_root=menagerie_root, spec=spec)
+
+
+@pytest.mark.shared
+def test_synergy_directions_are_linear_for_the_joint_table(hands):
+    """Through the (linear) joint table a synergy maps to a straight line: residual at c/2 is zero and
+    the direction is the table's gains times the component (away from the limits)."""
+    human = HumanHand.nominal(0.185)
+    joints = [j for j in human.joints if not j.startswith("wrist")]
+    mean = {j: 0.4 if j.endswith("flex") else 0.0 for j in joints}
+    component = {j: 0.05 if j.endswith("pip_flex") else 0.0 for j in joints}
+    rows = [{"method": "pca", "component": 0, "coefficient_min": 0.0, "coefficient_max": 0.0, **mean}]
+    rows.append({"method": "pca", "component": 1, "coefficient_min": -1.0, "coefficient_max": 1.0, **component})
+    retargeter = Retargeter(hands["allegro"], MapConfig())
+    out = map_synergies(pd.DataFrame(rows), {"allegro": retargeter}, ["joint"], MapConfig())
+    np.testing.assert_allclose(out["residual_half_c"], 0.0, atol=1e-12)
+    direction = out.set_index("joint")["direction"]
+    assert direction["ffj2"] == pytest.approx(0.05) and direction["ffj1"] == pytest.approx(0.0)
+
+
+def test_retarget_errors_count_kept_pinches():
+    frame = pd.DataFrame(
+        {
+            "hand": "h",
+            "method": "position",
+            "tip_error_thumb_m": [0.001, 0.002, 0.003, 0.004],
+            "tip_error_mean_m": 0.0,
+            "human_thumb_index_m": [0.01, 0.015, 0.05, 0.06],
+            "robot_thumb_index_m": [0.02, 0.04, 0.01, 0.01],
+            "self_penetration_m": 0.0,
+        }
+    )
+    row = retarget_errors(frame, {"h": 1.5}).iloc[0]
+    assert row["precision_grasps"] == 2 and row["precision_kept"] == pytest.approx(0.5)  # 2 cm x 1.5 = 3 cm
+    assert row["tip_error_median_m"] == pytest.approx(0.0025)
+
+
+@pytest.mark.parametrize(
+    ("section", "message"),
+    [
+        ("map: {hands: [robonaut]}", "unknown hand 'robonaut' (known: allegro, leap, shadow)"),
+        ("map: {methods: [telepathy]}", "map.methods"),
+    ],
+)
+def test_grasp_map_rejects_bad_config_in_one_line(tmp_path, section, message):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = Path(sys.executable).parent / "grasp-map"
+    (tmp_path / "c.yaml").write_text(f"run_dir: runs\n{section}\n")
+    proc = subprocess.run([str(exe), str(tmp_path / "c.yaml")], capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert "\n" not in line and "Traceback" not in line and message in line
+    assert not (tmp_path / "runs").exists()
