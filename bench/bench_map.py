@@ -43,16 +43,16 @@ def _least_squares_rate(solver, targets: np.ndarray, start: np.ndarray) -> tuple
     hand = solver.hand
     free = hand.free
 
-    def residual(x, t):
+    def posture(x):
         q = start.copy()
         q[free] = x
-        return (solver._positions(q, True) - t).ravel()
+        return q
+
+    def residual(x, t):
+        return (solver.positions_and_jacobian(posture(x))[0] - t).ravel()
 
     def jacobian(x, t):
-        q = start.copy()
-        q[free] = x
-        solver._positions(q, True)
-        return solver._jac[:, :, hand.dof_index[free]].reshape(-1, len(free)).copy()
+        return solver.positions_and_jacobian(posture(x))[1]
 
     begin = time.perf_counter()
     errors = []

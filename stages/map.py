@@ -25,13 +25,12 @@ from stages.common import joint_angles_input, single_stage_app
 
 
 def _model_files(config) -> list[Input]:
+    """Each hand's model file, hashed like any input."""
     cfg = config.map
-    items = []
-    for name in cfg.hands:
-        spec = hand_spec(name)
-        if spec.model.builder is None:
-            items.append(FileInput(locate_model(spec, path=cfg.models.get(name), menagerie_root=cfg.menagerie_root)))
-    return items
+    return [
+        FileInput(locate_model(hand_spec(name), path=cfg.models.get(name), menagerie_root=cfg.menagerie_root))
+        for name in cfg.hands
+    ]
 
 
 def reads(config) -> list[Input]:

@@ -40,14 +40,9 @@ class Retargeter:
         self.hand = hand
         self.cfg = cfg
         self.digits = [DIGITS.index(d) for d in hand.digits]  # the hand's digits among the human five
-        options = SolverOptions(
-            damping=cfg.solver.damping,
-            max_iterations=cfg.solver.max_iterations,
-            tolerance=cfg.solver.tolerance,
-            smoothness=cfg.solver.smoothness,
-        )
+        options = SolverOptions(**cfg.solver.model_dump())
         self.position = TipSolver(hand, options=options)
-        self.sequence_solver = self.position
+        self._fixed = [hand.joints.index(j) for j in hand.spec.fixed_joints]
         self.table = JointTable.from_spec(hand.spec.joint_map["human"]) if "human" in hand.spec.joint_map else None
         n = len(hand.digits)
         thumb = hand.digits.index("thumb")
@@ -92,14 +87,17 @@ class Retargeter:
             postures, _ = self.position.solve_many(self.targets(human_tips), self.hand.mid)
         else:
             postures = self.vector(human_tips)
-        held = []
-        if self.hand.spec.fixed_joints and self.table is not None:  # a wrist follows the human wrist
-            from_table, held = self.joint(angles, joints)
-            fixed = [self.hand.joints.index(j) for j in self.hand.spec.fixed_joints]
-            postures = postures.copy()
-            postures[:, fixed] = from_table[:, fixed]
-            held = [j for j in held if j in self.hand.spec.fixed_joints]
-        return postures, held
+        return self._follow_wrist(postures, angles, joints)
+
+    def _follow_wrist(self, postures: np.ndarray, angles: np.ndarray, joints: tuple[str, ...]):
+        """The fixed joints (a wrist, which moves the palm frame itself) from the joint table; returns the
+        postures and the fixed joints held at rest for lack of data."""
+        if not self._fixed or self.table is None:
+            return postures, []
+        from_table, held = self.joint(angles, joints)
+        postures = postures.copy()
+        postures[:, self._fixed] = from_table[:, self._fixed]
+        return postures, [j for j in held if j in self.hand.spec.fixed_joints]
 
     def map_path(self, method: str, angles: np.ndarray, joints: tuple[str, ...], human_tips: np.ndarray):
         """Postures along a path through the middle one (synergy steps -c .. +c): the middle posture
@@ -117,18 +115,14 @@ class Retargeter:
             for k in order:
                 postures[k], _ = solver.solve(solver.objective.targets(targets[k]), previous)
                 previous = postures[k]
-        if self.hand.spec.fixed_joints and self.table is not None:
-            fixed = [self.hand.joints.index(j) for j in self.hand.spec.fixed_joints]
-            postures[:, fixed] = self.joint(angles, joints)[0][:, fixed]
-        return postures
+        return self._follow_wrist(postures, angles, joints)[0]
 
     def tips_at_alignment(self, postures: np.ndarray) -> np.ndarray:
         """Robot tips (N, n_digits, 3) with any fixed joints at rest (where the alignment was taken)."""
-        fixed = [self.hand.joints.index(j) for j in self.hand.spec.fixed_joints]
         out = np.empty((len(postures), len(self.hand.digits), 3))
         for k, q in enumerate(postures):
             q = q.copy()
-            q[fixed] = self.hand.rest[fixed]
+            q[self._fixed] = self.hand.rest[self._fixed]
             out[k] = self.hand.tips(q)
         return out
 
@@ -239,8 +233,6 @@ def map_synergies(
     for method_name, table in synergies.groupby("method", sort=False):
         if method_name not in settings.methods:
             continue
-        if "subject" in table.columns and table["subject"].notna().any():
-            table = table[table["subject"].isna()] if table["subject"].isna().any() else table
         joints = tuple(c for c in table.columns if c in human.joints and table[c].notna().all())
         if not joints:
             raise InputError(f"map: synergies of {method_name} share no joint with the human hand model")
@@ -340,7 +332,7 @@ def map_sequences(
         tips = humans[key[0]].tips(resampled, joints)
         human_step = np.max(np.abs(np.diff(resampled, axis=0)), axis=0) if len(grid) > 1 else np.zeros(len(joints))
         for name, retargeter in retargeters.items():
-            q, errors = retargeter.sequence_solver.solve_sequence(retargeter.targets(tips), retargeter.hand.mid)
+            q, errors = retargeter.position.solve_sequence(retargeter.targets(tips), retargeter.hand.mid)
             robot_step = np.max(np.abs(np.diff(q, axis=0)), axis=0) if len(q) > 1 else np.zeros(q.shape[1])
             for k, t in enumerate(grid):
                 row = {"hand": name, "subject": key[0], "session": key[1], "trial": key[2], "frame": k, "time_s": t}

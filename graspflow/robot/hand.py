@@ -80,10 +80,9 @@ def palm_alignment(rotation: np.ndarray, middle_base: np.ndarray, middle_tip: np
 class RobotHand:
     """One robot hand: model, tip sites in the order of ``digits``, limits of the retargeted joints."""
 
-    def __init__(self, spec: HandSpec, mj_spec: mujoco.MjSpec, model_files: tuple[Path, ...] = ()):
+    def __init__(self, spec: HandSpec, mj_spec: mujoco.MjSpec):
         self.spec = spec
         self.name = spec.name
-        self.model_files = model_files
         model = _compile(spec, mj_spec)
         self.digits = tuple(d for d in DIGITS if d in spec.digits)
         rest = _rest_posture(model)
@@ -169,23 +168,14 @@ class RobotHand:
 def load_hand(
     name: str, *, path: Path | None = None, menagerie_root: Path | None = None, spec: HandSpec | None = None
 ) -> RobotHand:
-    """A hand of the registry, its model read from Menagerie / a path, or built by graspflow."""
+    """A hand of the registry, its model read from Menagerie or a path."""
     spec = spec or hand_spec(name)
-    if spec.model.builder is not None:
-        from graspflow.robot.built import build_spec
-
-        return RobotHand(spec, build_spec(spec.model.builder))
     file = locate_model(spec, path=path, menagerie_root=menagerie_root)
     try:
         mj_spec = mujoco.MjSpec.from_file(str(file))
     except Exception as exc:
         raise InputError(f"map: hand {spec.name}: cannot read {file}: {exc}") from None
-    return RobotHand(spec, mj_spec, model_files=_model_files(file))
-
-
-def _model_files(file: Path) -> tuple[Path, ...]:
-    """The model file and the XML files beside it that it may include (hashed as stage inputs)."""
-    return (file, *sorted(p for p in file.parent.glob("*.xml") if p != file and "scene" not in p.name))
+    return RobotHand(spec, mj_spec)
 
 
 def _compile(spec: HandSpec, mj_spec: mujoco.MjSpec) -> mujoco.MjModel:

@@ -1,9 +1,9 @@
 """The hand registry: one YAML description per robot hand, shipped with the package.
 
-A description says where the hand's model comes from (a MuJoCo Menagerie entry, a file, or one of
-graspflow's procedurally built hands), how its palm frame sits against the human palm frame of
-docs/hand_conventions.md, which body ends each digit, which joints the retargeting holds fixed, and
-the joint tables that map human (``gabiccini26`` names) or iCub joint angles onto its joints.
+A description says where the hand's model comes from (a MuJoCo Menagerie entry or a file), how its
+palm frame sits against the human palm frame of docs/hand_conventions.md, which body ends each digit,
+which joints the retargeting holds fixed, and the joint table that maps human (``gabiccini26`` names)
+joint angles onto its joints.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ from graspflow.errors import ConfigError, InputError
 
 _BUILT_IN = Path(__file__).parent / "hands"
 DIGITS = ("thumb", "index", "middle", "ring", "little")
-Method = Literal["joint", "position", "vector"]
 
 
 class _Strict(BaseModel):
@@ -28,12 +27,11 @@ class _Strict(BaseModel):
 
 
 class ModelSource(_Strict):
-    """Where the model comes from: exactly one of ``menagerie``, ``path`` or ``builder``."""
+    """Where the model comes from: a Menagerie robot (name and entry) or a file."""
 
     menagerie: str | None = None  # the package's robot name, e.g. wonik_allegro
     entry: str = "right_hand"  # the entry point (model file) of a right hand
     path: str | None = None
-    builder: Literal["icub", "rbo3"] | None = None
 
 
 class PalmFrame(_Strict):
@@ -54,15 +52,13 @@ class HandSpec(_Strict):
     name: str
     title: str
     source: str  # where the model and its numbers come from
-    approximation: str | None = None  # what the model leaves out, for a hand without a public model
     model: ModelSource
     palm: PalmFrame
     digits: dict[Literal["thumb", "index", "middle", "ring", "little"], Digit]
     scale: float | None = Field(default=None, gt=0)  # None: derived from the middle finger's length
     fixed_joints: tuple[str, ...] = ()  # set by the joint table only, never by the tip retargeting
-    method: Method = "position"
-    # joint set ("human" for gabiccini26 names, "icub9") -> robot joint -> {source joint: gain, offset: value}
-    joint_map: dict[Literal["human", "icub9"], dict[str, dict[str, float]]] = Field(default_factory=dict)
+    # "human" (gabiccini26 names) -> robot joint -> {human joint: gain, offset: value}
+    joint_map: dict[Literal["human"], dict[str, dict[str, float]]] = Field(default_factory=dict)
 
     @field_validator("digits")
     @classmethod
@@ -100,7 +96,7 @@ def locate_model(spec: HandSpec, *, path: Path | None = None, menagerie_root: Pa
             raise InputError(f"map: hand {spec.name}: no model file {chosen}")
         return chosen
     if source.menagerie is None:
-        raise ConfigError(f"map: hand {spec.name} is built by graspflow, not loaded from a file")
+        raise ConfigError(f"map: hand {spec.name}: its registry entry names neither a Menagerie robot nor a path")
     root = menagerie_root or (Path(os.environ["MENAGERIE_ROOT"]) if os.environ.get("MENAGERIE_ROOT") else None)
     if root is not None:
         candidate = root / source.menagerie / f"{source.entry}.xml"

@@ -75,6 +75,11 @@ class TipSolver:
                 mujoco.mj_jacSite(m, d, self._jac[k], None, site)
         return d.site_xpos[self.hand.site_ids]
 
+    def positions_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tip positions (n_sites, 3) and their Jacobian (n_sites * 3, n_free) over the free joints."""
+        positions = self._positions(q, True).copy()
+        return positions, self._jac[:, :, self._dofs].reshape(-1, len(self._free)).copy()
+
     def _residual(self, sites: np.ndarray, target_rows: np.ndarray) -> np.ndarray:
         return self.objective.weights[:, None] * (self.objective.rows @ sites - target_rows)
 

@@ -9,7 +9,6 @@ digits:
   index: {tip_body: ff_tip, base_joint: ffj1}
   middle: {tip_body: mf_tip, base_joint: mfj1}
   ring: {tip_body: rf_tip, base_joint: rfj1}
-method: position
 # Joint j0 turns a finger about its own long axis when straight and spreads it once flexed (radial positive);
 # the thumb's thj0 swings it palmar (opposition), thj1 turns it, thj2 and thj3 flex it.
 joint_map:

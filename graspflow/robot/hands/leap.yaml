@@ -9,7 +9,6 @@ digits:
   index: {tip_body: if_ds, base_joint: if_mcp}
   middle: {tip_body: mf_ds, base_joint: mf_mcp}
   ring: {tip_body: rf_ds, base_joint: rf_mcp}
-method: position
 # The MCP flexes before it spreads (`*_rot`, ulnar positive); th_cmc swings the thumb palmar,
 # th_axl turns it, th_mcp and th_ipl flex it.
 joint_map:

@@ -14,7 +14,6 @@ digits:
   little: {tip_body: rh_lfdistal, base_joint: rh_LFJ3}
 # The wrist moves the palm frame itself: set from the human wrist by the table, never by the tips.
 fixed_joints: [rh_WRJ1, rh_WRJ2]
-method: position
 # J4 spreads the first and middle fingers ulnar when positive, the ring and little fingers radial;
 # WRJ2 deviates radially when positive (the human wrist_dev is ulnar positive).
 joint_map:
