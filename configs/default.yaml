@@ -37,5 +37,7 @@ decompose:
   temporal: {subject: icub, primitives: 3, clusters: 7}
   multimodal: {path: ../data/lab/cups/multimodal.parquet}
 map:
-  hands: [shadow, allegro, leap]   # MuJoCo Menagerie models: $MENAGERIE_ROOT, else the mujoco-menagerie package
+  # shadow, allegro, leap: MuJoCo Menagerie models ($MENAGERIE_ROOT, else the mujoco-menagerie package);
+  # icub and rbo3 (an approximation) are built by graspflow
+  hands: [shadow, allegro, leap, icub, rbo3]
   methods: [joint, position, vector]

@@ -1,11 +1,16 @@
-"""grasp-map: fitted human postures, synergies and grasp types -> robot hand postures (Shadow, Allegro, LEAP)."""
+"""grasp-map: fitted human postures, synergies, grasp types and the iCub's preshaping policies -> robot hand
+postures (Shadow, Allegro, LEAP from MuJoCo Menagerie; the iCub and an RBO Hand 3 approximation built here)."""
 
 from __future__ import annotations
+
+import numpy as np
 
 from graspflow.errors import InputError
 from graspflow.io.artifacts import Table
 from graspflow.map.config import MapConfig
 from graspflow.map.figures import FIGURES
+from graspflow.map.policies import map_policies, policy_rebuild_error
+from graspflow.map.renders import render_grasps
 from graspflow.map.run import (
     MAP_TABLES,
     Retargeter,
@@ -23,14 +28,18 @@ from graspflow.robot.human import HumanHand
 from graspflow.robot.registry import hand_spec, locate_model
 from stages.common import joint_angles_input, single_stage_app
 
+POLICY_TABLES = ("temporal_primitives", "temporal_milestones", "temporal_policy")
+RENDERED = "renders/human_beside_robot.png"
+
 
 def _model_files(config) -> list[Input]:
-    """Each hand's model file, hashed like any input."""
+    """Each hand's model file, hashed like any input (a hand graspflow builds is part of its code)."""
     cfg = config.map
-    return [
-        FileInput(locate_model(hand_spec(name), path=cfg.models.get(name), menagerie_root=cfg.menagerie_root))
+    files = [
+        locate_model(hand_spec(name), path=cfg.models.get(name), menagerie_root=cfg.menagerie_root)
         for name in cfg.hands
     ]
+    return [FileInput(file) for file in files if file is not None]
 
 
 def reads(config) -> list[Input]:
@@ -42,6 +51,8 @@ def reads(config) -> list[Input]:
     ]
     if cfg.synergies is not None:
         items.append(TableInput("decompose", "synergies", required=False))
+    if cfg.policies is not None:
+        items += [TableInput("decompose", t, required=False) for t in POLICY_TABLES]
     if cfg.grasp_types:
         items += [TableInput("taxonomy", "eigenspaces", required=False)]
         items += [TableInput("taxonomy", "eigenspace_basis", required=False)]
@@ -79,6 +90,12 @@ def run(ctx: StageContext) -> StageResult:
         ctx.progress("map hands x methods", len(cfg.hands) * len(cfg.methods)),
     )
     errors = retarget_errors(robot_postures, scales)
+    if cfg.render and "position" in cfg.methods:
+        notes.append(
+            render_grasps(
+                ctx.output_path(RENDERED), postures, joints, robot_postures, humans, retargeters, cfg.figure_grasps
+            )
+        )
     tables = {"robot_postures": Table(robot_postures), "retarget_errors": Table(errors)}
     if cfg.synergies is not None and ctx.has("decompose", "synergies"):
         tables["robot_synergies"] = Table(
@@ -95,6 +112,18 @@ def run(ctx: StageContext) -> StageResult:
         tables["robot_grasp_types"] = Table(grasp_types)
     if cfg.sequences.trials:
         tables["robot_sequences"] = Table(map_sequences(angles, postures, joints, humans, retargeters, cfg))
+    if cfg.policies is not None and all(ctx.has("decompose", t) for t in POLICY_TABLES):
+        primitives, milestones, policy = (ctx.read("decompose", t) for t in POLICY_TABLES)
+        icub = next((r.hand for r in retargeters.values() if r.hand.spec.model.builder == "icub"), None)
+        icub = icub or load_hand("icub")
+        times = np.sort(policy["t"].unique())
+        tables["robot_policies"] = Table(
+            map_policies(primitives, milestones, times, icub, retargeters, cfg.methods, tuple(cfg.policies.primitives))
+        )
+        notes.append(
+            "policies: each object's policy rebuilt from all its primitives and milestones differs from "
+            f"temporal_policy by at most {policy_rebuild_error(primitives, milestones, policy):.1e} rad"
+        )
     summary = [
         f"{len(postures)} final postures of {len(subjects)} subject(s) onto {', '.join(cfg.hands)} "
         f"by {', '.join(cfg.methods)}",
@@ -112,18 +141,20 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="map",
-    code_version="1",
+    code_version="2",
     section=MapConfig,
     reads=reads,
-    writes=Outputs(tables=MAP_TABLES),
+    writes=Outputs(tables=MAP_TABLES, files=(RENDERED,)),
     run=run,
     figures=FIGURES,
     help=(
-        "Map human grasps onto robot hands (Shadow, Allegro, LEAP from MuJoCo Menagerie): each grasp's final "
-        "posture by the registry's joint table, by fingertip positions (damped least squares on mj_jacSite) and "
-        "by DexPilot-style vectors; synergies and named eigenspaces too. Reads <run_dir>/fit (joint_angles and "
-        "models/<subject>.xml), decompose synergies and taxonomy eigenspaces; writes <run_dir>/map/robot_postures, "
-        "robot_synergies, robot_grasp_types, robot_sequences, retarget_errors and figures."
+        "Map human grasps onto robot hands (Shadow, Allegro, LEAP from MuJoCo Menagerie; the iCub and an RBO Hand 3 "
+        "approximation built with MjSpec): each grasp's final posture by the registry's joint table, by fingertip "
+        "positions (damped least squares on mj_jacSite) and by DexPilot-style vectors; synergies, named "
+        "eigenspaces and the iCub's preshaping policies too. Reads <run_dir>/fit (joint_angles and "
+        "models/<subject>.xml), decompose synergies and temporal_*, taxonomy eigenspaces; writes "
+        "<run_dir>/map/robot_postures, robot_synergies, robot_grasp_types, robot_sequences, robot_policies, "
+        "retarget_errors and figures."
     ),
 )
 app = single_stage_app(STAGE)

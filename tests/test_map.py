@@ -137,7 +137,7 @@ def test_position_beats_the_joint_table(hands):
 
 
 def test_unknown_hand_lists_the_known_ones():
-    with pytest.raises(ConfigError, match="known: allegro, leap, shadow"):
+    with pytest.raises(ConfigError, match="known: allegro, icub, leap, rbo3, shadow"):
         hand_spec("robonaut")
     with pytest.raises(ValueError, match="unknown hand 'robonaut'"):
         MapConfig(hands=["robonaut"])
@@ -194,7 +194,7 @@ def test_retarget_errors_count_kept_pinches():
 @pytest.mark.parametrize(
     ("section", "message"),
     [
-        ("map: {hands: [robonaut]}", "unknown hand 'robonaut' (known: allegro, leap, shadow)"),
+        ("map: {hands: [robonaut]}", "unknown hand 'robonaut' (known: allegro, icub, leap, rbo3, shadow)"),
         ("map: {methods: [telepathy]}", "map.methods"),
     ],
 )
@@ -210,3 +210,82 @@ def test_grasp_map_rejects_bad_config_in_one_line(tmp_path, section, message):
     line = proc.stderr.strip()
     assert "\n" not in line and "Traceback" not in line and message in line
     assert not (tmp_path / "runs").exists()
+
+
+@pytest.fixture(scope="module")
+def small_map_run(tmp_path_factory):
+    """A small lab (one subject, two grasps, four iCub demonstrations) through fit, decompose and map onto
+    the two hands graspflow builds."""
+    from typer.testing import CliRunner
+
+    from stages.main import app
+    from tests.conftest import lab_mocap_fit_config
+
+    root = tmp_path_factory.mktemp("map")
+    text = lab_mocap_fit_config(root, run_dir=root / "run", objects=2, seed=2, fit="{calibration: {frames: 30}}")
+    text = text.replace("  icub: null\n", "  icub: {demonstrations: 4}\n")
+    text = text.replace(
+        "fit:", f"    - {{kind: icub_grasp, path: {root}/data/icub, subject: icub, rate_hz: 10}}\nfit:", 1
+    )
+    text += """decompose:
+  methods: []
+  temporal: {subject: icub, primitives: 3, clusters: 5}
+map:
+  hands: [icub, rbo3]
+  sequences: {trials: 1}
+"""
+    config = root / "map.yaml"
+    config.write_text(text)
+    result = CliRunner().invoke(app, ["run", str(config)])
+    assert result.exit_code == 0, result.output
+    return root, config, result.output
+
+
+def test_map_stage_end_to_end_on_the_built_hands(small_map_run):
+    from graspflow.io.artifacts import read_table
+
+    root, _, output = small_map_run
+    out = root / "run" / "map"
+    postures = read_table(out / "robot_postures.parquet")
+    assert set(zip(postures.hand, postures.method, strict=True)) == {
+        (h, m) for h in ("icub", "rbo3") for m in ("joint", "position", "vector")
+    }
+    icub = load_hand("icub")
+    q = postures[postures.hand == "icub"][[f"q_{j}" for j in icub.joints]].to_numpy()
+    np.testing.assert_allclose(icub.coupling.enforce(q), q, atol=1e-12)  # ring and little together
+    ctrl = postures[postures.hand == "icub"][[f"ctrl_{a}" for a in icub.actuators]].to_numpy()
+    low, high = icub.model.actuator_ctrlrange.T
+    assert np.all(ctrl >= low - 1e-12) and np.all(ctrl <= high + 1e-12)
+    policies = read_table(out / "robot_policies.parquet")
+    assert set(policies.k) == {1, 2, 3} and set(policies.hand) == {"icub", "rbo3"}
+    assert "differs from temporal_policy by at most 0.0e+00 rad" in output
+    errors = read_table(out / "retarget_errors.parquet")
+    assert set(errors.hand) == {"icub", "rbo3"} and (errors.tip_error_median_m < 0.1).all()
+    if "rendered figure skipped" not in output:
+        assert (out / "renders" / "human_beside_robot.png").stat().st_size > 10_000
+    assert (out / "figures" / "human_beside_robot.png").is_file()
+
+
+def test_map_stage_is_up_to_date_and_rejects_a_run_without_grasps(small_map_run):
+    from typer.testing import CliRunner
+
+    from stages.main import app
+
+    root, config, _ = small_map_run
+    again = CliRunner().invoke(app, ["run", str(config)])
+    assert again.exit_code == 0 and "map: up to date" in again.output
+    before = sorted(p.name for p in (root / "run" / "map").iterdir())
+    labels = read_labels(root)
+    text = config.read_text() + f"  exclude_labels: [{', '.join(labels)}]\n"
+    bad = root / "no_grasps.yaml"
+    bad.write_text(text)
+    result = CliRunner().invoke(app, ["run", str(bad)])
+    assert result.exit_code == 2
+    assert "no grasp postures to map" in result.output and "Traceback" not in result.output
+    assert sorted(p.name for p in (root / "run" / "map").iterdir()) == before  # nothing written
+
+
+def read_labels(root) -> list[str]:
+    import pandas as pd
+
+    return sorted(set(pd.read_csv(root / "data" / "mocap" / "S1_session1_trials.csv")["label"].astype(str)))

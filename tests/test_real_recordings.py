@@ -18,6 +18,10 @@ from graspflow.io.contactpose import (
 )
 from graspflow.io.icub import find_icub_files, read_icub_grasp
 from graspflow.io.qualisys import read_qualisys_tsv
+from graspflow.map.config import MapConfig
+from graspflow.map.policies import map_policies, policy_rebuild_error
+from graspflow.map.run import Retargeter
+from graspflow.robot.hand import load_hand
 from stages.main import app
 
 pytestmark = pytest.mark.shared
@@ -185,3 +189,21 @@ decompose:
     assert (out / "figures" / "temporal_rmse.png").is_file() and (
         out / "figures" / "temporal_policy_splines.png"
     ).is_file()
+    # the map stage's reading of the policy: rebuilt from primitives and milestones it is decompose's
+    primitives, milestones = (read_table(out / f"temporal_{t}.parquet") for t in ("primitives", "milestones"))
+    assert policy_rebuild_error(primitives, milestones, policy) <= 1e-9
+    icub, rbo = load_hand("icub"), load_hand("rbo3")
+    retargeters = {"icub": Retargeter(icub, MapConfig()), "rbo3": Retargeter(rbo, MapConfig())}
+    times = np.sort(policy.t.unique())
+    mapped = map_policies(primitives, milestones, times, icub, retargeters, ["position"], (1, 2, 3))
+    assert set(zip(mapped.hand, mapped.method, strict=True)) == {("icub", "joint"), ("rbo3", "position")}
+    # on the iCub a motor's control is the policy's encoder angle, within the motor's range
+    on_icub = mapped[(mapped.hand == "icub") & (mapped.k == 3)].sort_values("t")
+    low, high = icub.model.actuator_ctrlrange.T
+    expected = np.clip(policy.sort_values("t")[list(ICUB9)].to_numpy(dtype=float), low, high)
+    np.testing.assert_allclose(on_icub[[f"ctrl_{a}" for a in icub.actuators]].to_numpy(), expected, atol=1e-9)
+    # fewer primitives, a different policy; every hand posture inside its limits
+    one = mapped[(mapped.hand == "icub") & (mapped.k == 1)].sort_values("t")
+    assert np.max(np.abs(one[[f"ctrl_{a}" for a in icub.actuators]].to_numpy() - expected)) > np.deg2rad(2)
+    q = mapped[mapped.hand == "rbo3"][[f"q_{j}" for j in rbo.joints]].to_numpy()
+    assert np.all(q >= rbo.lower - 1e-9) and np.all(q <= rbo.upper + 1e-9)

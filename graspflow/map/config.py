@@ -43,8 +43,14 @@ class SequenceSettings(StrictModel):
     rate_hz: PositiveFloat = Field(60.0, description="the rate the human movement is resampled to")
 
 
+class PolicySettings(StrictModel):
+    """The iCub's preshaping policies (decompose's temporal synergies) onto every hand."""
+
+    primitives: list[PositiveInt] = Field([1, 2, 3], description="policies with k = each of these primitives")
+
+
 class MapConfig(StrictModel):
-    hands: list[str] = Field(["shadow", "allegro", "leap"], description="hands of the registry")
+    hands: list[str] = Field(["shadow", "allegro", "leap", "icub", "rbo3"], description="hands of the registry")
     methods: list[Method] = Field(["joint", "position", "vector"])
     source: Literal["auto", "fit", "ingest"] = Field("auto", description="whose joint_angles are mapped")
     exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
@@ -57,7 +63,9 @@ class MapConfig(StrictModel):
     synergies: SynergySettings | None = SynergySettings()
     grasp_types: bool = Field(True, description="map each named eigenspace's mean and 1-D ends")
     sequences: SequenceSettings = SequenceSettings()
+    policies: PolicySettings | None = PolicySettings()
     figure_grasps: PositiveInt = Field(10, description="grasps drawn human beside robot")
+    render: bool = Field(True, description="also render those grasps with MuJoCo (needs EGL or OSMesa)")
 
     @field_validator("hands")
     @classmethod

@@ -23,7 +23,14 @@ from graspflow.robot.human import HumanHand
 from graspflow.robot.registry import DIGITS
 from graspflow.robot.retarget import JointTable, Objective, SolverOptions, TipSolver
 
-MAP_TABLES = ("robot_postures", "robot_synergies", "robot_grasp_types", "robot_sequences", "retarget_errors")
+MAP_TABLES = (
+    "robot_postures",
+    "robot_synergies",
+    "robot_grasp_types",
+    "robot_sequences",
+    "robot_policies",
+    "retarget_errors",
+)
 IDS = ["subject", "session", "trial"]
 
 
@@ -129,6 +136,9 @@ class Retargeter:
 
 def final_postures(angles: pd.DataFrame, trials: pd.DataFrame, joints: tuple[str, ...], cfg: MapConfig):
     """One posture per grasp movement: the start of its hold."""
+    mine = trials[trials["subject"].isin(set(angles["subject"]))]
+    if "label" in mine.columns and mine["label"].astype(str).isin(cfg.exclude_labels).all():
+        raise InputError("map: no grasp postures to map: map.exclude_labels excludes every trial")
     postures = movement_postures(
         angles, trials, joints, frames_per_movement=2, exclude_labels=tuple(cfg.exclude_labels), where="map"
     )

@@ -15,6 +15,7 @@ import numpy as np
 
 from graspflow.errors import ConfigError, InputError
 from graspflow.hand.model import HandGeometry
+from graspflow.robot.coupling import coupling_of
 from graspflow.robot.registry import DIGITS, HandSpec, hand_spec, locate_model
 from graspflow.robot.support import collision_geoms, support_point
 
@@ -109,12 +110,21 @@ class RobotHand:
         ranges = np.array([self.model.jnt_range[j] for j in hinges]).reshape(-1, 2)
         self.lower = np.where(limited, ranges[:, 0], -np.pi)
         self.upper = np.where(limited, ranges[:, 1], np.pi)
-        self.rest = np.clip(0.0, self.lower, self.upper)
-        self.free = np.array([k for k, j in enumerate(self.joints) if j not in spec.fixed_joints])
-        # The cold start of tip retargeting: free joints mid-range, fixed ones (a wrist) at rest, where
-        # the palm alignment was taken.
-        self.mid = self.rest.copy()
-        self.mid[self.free] = (self.lower[self.free] + self.upper[self.free]) / 2
+        # Retargeting moves the independent coordinates (one per leader joint); uncoupled hands have
+        # one per hinge.
+        self.coupling = coupling_of(self.model, self.joints, self.lower, self.upper, spec.couplings, spec.name)
+        coordinates = self.coupling.coordinates
+        for joint in spec.fixed_joints:
+            if joint not in coordinates:
+                raise InputError(f"map: hand {spec.name}: fixed joint {joint} follows another joint")
+        z_rest = np.clip(0.0, self.coupling.lower, self.coupling.upper)
+        self.rest = self.coupling.joint_values(z_rest)
+        self.free = np.array([k for k, j in enumerate(coordinates) if j not in spec.fixed_joints], dtype=np.int64)
+        # The cold start of tip retargeting: free coordinates mid-range, fixed ones (a wrist) at rest,
+        # where the palm alignment was taken.
+        z_mid = z_rest.copy()
+        z_mid[self.free] = (self.coupling.lower[self.free] + self.coupling.upper[self.free]) / 2
+        self.mid = self.coupling.joint_values(z_mid)
 
         self.data.qpos[:] = 0.0
         self.data.qpos[self.qpos_index] = self.rest
@@ -128,7 +138,7 @@ class RobotHand:
             spec.scale,
         )
         self.actuators = tuple(self.model.actuator(a).name for a in range(self.model.nu))
-        self._ctrl_matrix = _ctrl_matrix(self.model, self.qpos_index)
+        self._ctrl_matrix, self._ctrl_offset = _ctrl_map(self.model, self.qpos_index, self.dof_index)
 
     @property
     def scale(self) -> float:
@@ -150,9 +160,11 @@ class RobotHand:
         return self.data.site_xpos[self.site_ids].copy()
 
     def ctrl(self, q: np.ndarray) -> np.ndarray:
-        """Actuator controls that hold posture ``q``: a joint servo's target is its joint's angle, a
-        tendon servo's the tendon length (the Shadow hand's J1 + J2), clipped to the control range."""
-        values = self._ctrl_matrix @ np.asarray(q, dtype=float)
+        """Actuator controls that hold posture ``q`` in free motion: a servo's target is its joint's angle
+        or its tendon's length (the Shadow hand's J1 + J2, an iCub motor's coupled phalanges); a force
+        input (a soft finger's pressure) the least-squares force whose torques balance the joint springs
+        at ``q``. Clipped to the control range."""
+        values = self._ctrl_matrix @ np.asarray(q, dtype=float) + self._ctrl_offset
         limited = self.model.actuator_ctrllimited.astype(bool)
         low, high = self.model.actuator_ctrlrange[:, 0], self.model.actuator_ctrlrange[:, 1]
         return np.where(limited, np.clip(values, low, high), values)
@@ -168,9 +180,13 @@ class RobotHand:
 def load_hand(
     name: str, *, path: Path | None = None, menagerie_root: Path | None = None, spec: HandSpec | None = None
 ) -> RobotHand:
-    """A hand of the registry, its model read from Menagerie or a path."""
+    """A hand of the registry, its model read from Menagerie or a path, or built."""
     spec = spec or hand_spec(name)
     file = locate_model(spec, path=path, menagerie_root=menagerie_root)
+    if file is None:
+        from graspflow.robot.builders import BUILDERS
+
+        return RobotHand(spec, BUILDERS[spec.model.builder]())
     try:
         mj_spec = mujoco.MjSpec.from_file(str(file))
     except Exception as exc:
@@ -214,19 +230,32 @@ def _farthest_point(model: mujoco.MjModel, data: mujoco.MjData, body: int, ancho
     return max(candidates, key=lambda p: float((p - anchor) @ direction))
 
 
-def _ctrl_matrix(model: mujoco.MjModel, qpos_index: np.ndarray) -> np.ndarray:
-    """(n_actuators, n_hinges): each control as a linear function of the hinge angles."""
+def _ctrl_map(model: mujoco.MjModel, qpos_index: np.ndarray, dof_index: np.ndarray):
+    """(n_actuators, n_hinges) matrix and offset: each control as an affine function of the hinges."""
     column = {int(address): k for k, address in enumerate(qpos_index)}
-    matrix = np.zeros((model.nu, len(qpos_index)))
+    n = len(qpos_index)
+    moments = np.zeros((model.nu, n))  # actuator length per hinge angle (its moment arm on each hinge)
     for a in range(model.nu):
         target = model.actuator_trnid[a, 0]
         gear = model.actuator_gear[a, 0]
         if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
-            matrix[a, column[int(model.jnt_qposadr[target])]] = 1.0 / gear
+            moments[a, column[int(model.jnt_qposadr[target])]] = gear
         elif model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_TENDON:
             start, count = model.tendon_adr[target], model.tendon_num[target]
             for w in range(start, start + count):
                 if model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:
                     raise InputError(f"actuator {model.actuator(a).name}: only fixed (joint) tendons are supported")
-                matrix[a, column[int(model.jnt_qposadr[model.wrap_objid[w]])]] += model.wrap_prm[w] / gear
-    return matrix
+                moments[a, column[int(model.jnt_qposadr[model.wrap_objid[w]])]] += gear * model.wrap_prm[w]
+        else:
+            raise InputError(f"actuator {model.actuator(a).name}: only joint and tendon actuators are supported")
+    matrix, offset = moments.copy(), np.zeros(model.nu)
+    # A servo (bias -kp * length) holds its own length; a force input (no bias) must balance the springs.
+    forces = np.flatnonzero(model.actuator_biastype == mujoco.mjtBias.mjBIAS_NONE)
+    if len(forces):
+        stiffness = np.array([model.jnt_stiffness[model.dof_jntid[d]] for d in dof_index])
+        springref = np.array([model.qpos_spring[model.jnt_qposadr[model.dof_jntid[d]]] for d in dof_index])
+        torque_per_ctrl = moments[forces].T * model.actuator_gainprm[forces, 0]  # (n_hinges, n_forces)
+        solve = np.linalg.pinv(torque_per_ctrl)
+        matrix[forces] = solve * stiffness
+        offset[forces] = -solve @ (stiffness * springref)
+    return matrix, offset

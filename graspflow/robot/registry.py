@@ -2,8 +2,8 @@
 
 A description says where the hand's model comes from (a MuJoCo Menagerie entry or a file), how its
 palm frame sits against the human palm frame of docs/hand_conventions.md, which body ends each digit,
-which joints the retargeting holds fixed, and the joint table that maps human (``gabiccini26`` names)
-joint angles onto its joints.
+which joints the retargeting holds fixed, which joints move together, and the joint tables that map
+human (``gabiccini26`` names) or iCub encoder (``icub9``) angles onto its joints.
 """
 
 from __future__ import annotations
@@ -27,11 +27,13 @@ class _Strict(BaseModel):
 
 
 class ModelSource(_Strict):
-    """Where the model comes from: a Menagerie robot (name and entry) or a file."""
+    """Where the model comes from: a Menagerie robot (name and entry), a file, or one of graspflow's
+    builders (:mod:`graspflow.robot.builders`) for hands without a public MuJoCo model."""
 
     menagerie: str | None = None  # the package's robot name, e.g. wonik_allegro
     entry: str = "right_hand"  # the entry point (model file) of a right hand
     path: str | None = None
+    builder: Literal["icub", "rbo3"] | None = None
 
 
 class PalmFrame(_Strict):
@@ -57,8 +59,13 @@ class HandSpec(_Strict):
     digits: dict[Literal["thumb", "index", "middle", "ring", "little"], Digit]
     scale: float | None = Field(default=None, gt=0)  # None: derived from the middle finger's length
     fixed_joints: tuple[str, ...] = ()  # set by the joint table only, never by the tip retargeting
-    # "human" (gabiccini26 names) -> robot joint -> {human joint: gain, offset: value}
-    joint_map: dict[Literal["human"], dict[str, dict[str, float]]] = Field(default_factory=dict)
+    # follower joint -> {leader joint: ratio}: joints that move together in free motion although the model
+    # has no equality constraint for them (a soft finger's segments); the model's own joint equalities
+    # are read from the model
+    couplings: dict[str, dict[str, float]] = Field(default_factory=dict)
+    # source ("human": gabiccini26 names, "icub9": the iCub's encoders) -> robot joint ->
+    # {source joint: gain, offset: value}
+    joint_map: dict[Literal["human", "icub9"], dict[str, dict[str, float]]] = Field(default_factory=dict)
 
     @field_validator("digits")
     @classmethod
@@ -86,17 +93,20 @@ def hand_spec(name: str) -> HandSpec:
         raise ConfigError(f"{path}: {where}: {first['msg']}") from None
 
 
-def locate_model(spec: HandSpec, *, path: Path | None = None, menagerie_root: Path | None = None) -> Path:
-    """The model file of a hand that comes from a file: ``path`` if given, else the Menagerie entry
-    under ``menagerie_root`` (or ``$MENAGERIE_ROOT``), else the ``mujoco-menagerie`` package's cache."""
+def locate_model(spec: HandSpec, *, path: Path | None = None, menagerie_root: Path | None = None) -> Path | None:
+    """The model file of a hand: ``path`` if given, else the Menagerie entry under ``menagerie_root``
+    (or ``$MENAGERIE_ROOT``), else the ``mujoco-menagerie`` package's cache; None for a hand that
+    graspflow builds itself."""
     source = spec.model
+    if path is None and source.builder is not None:
+        return None
     if path is not None or source.path is not None:
         chosen = Path(path or source.path)
         if not chosen.is_file():
             raise InputError(f"map: hand {spec.name}: no model file {chosen}")
         return chosen
     if source.menagerie is None:
-        raise ConfigError(f"map: hand {spec.name}: its registry entry names neither a Menagerie robot nor a path")
+        raise ConfigError(f"map: hand {spec.name}: its registry entry names no Menagerie robot, path or builder")
     root = menagerie_root or (Path(os.environ["MENAGERIE_ROOT"]) if os.environ.get("MENAGERIE_ROOT") else None)
     if root is not None:
         candidate = root / source.menagerie / f"{source.entry}.xml"

@@ -1,6 +1,7 @@
 """Retargeting onto a robot hand: the joint table, and fingertip targets solved by damped least squares.
 
-The tip solvers minimise ``sum_r w_r^2 |sum_s A_rs x_s(q) - t_r|^2`` over the hand's free joints, where
+The tip solvers minimise ``sum_r w_r^2 |sum_s A_rs x_s(q) - t_r|^2`` over the hand's free coordinates
+(its free joints; coupled joints move with their leader, :mod:`graspflow.robot.coupling`), where
 ``x_s`` are the fingertip sites (model frame). ``A`` = identity is position retargeting; rows that take
 the thumb tip from a finger tip are DexPilot's inter-finger vectors. Each iteration is a
 Levenberg-Marquardt step on ``mj_jacSite`` Jacobians (the damping grows when a step raises the cost and
@@ -52,22 +53,29 @@ class TipSolver:
         self.options = options or SolverOptions()
         self.objective = objective or Objective.positions(len(hand.site_ids))
         self._model, self._data = hand.model, mujoco.MjData(hand.model)
-        self._free = hand.free
-        self._dofs = hand.dof_index[self._free]
-        self._lower, self._upper = hand.lower[self._free], hand.upper[self._free]
+        coupling = hand.coupling
+        self._coupling = coupling
+        self._free = hand.free  # coordinates the solver moves
+        self._lower, self._upper = coupling.lower[self._free], coupling.upper[self._free]
+        # d tips / d free coordinates = d tips / d hinges @ d hinges / d coordinates
+        if coupling.is_identity:
+            self._dofs, self._joint_map = hand.dof_index[self._free], None
+        else:
+            self._dofs, self._joint_map = hand.dof_index, coupling.matrix[:, self._free]
         self._jac = np.zeros((len(hand.site_ids), 3, hand.model.nv))
         self._weighted_rows = self.objective.rows * self.objective.weights[:, None]
-        self._digit_joints = [hand.chain(site) for site in hand.site_ids]
-        self._independent_digits = np.array_equal(self.objective.rows, np.eye(len(hand.site_ids)))
+        self._digit_coordinates = [coupling.moved_by(hand.chain(site)) for site in hand.site_ids]
+        shared = sum(len(c) for c in self._digit_coordinates) != len(np.unique(np.concatenate(self._digit_coordinates)))
+        self._independent_digits = np.array_equal(self.objective.rows, np.eye(len(hand.site_ids))) and not shared
 
     def reweight(self, weights: np.ndarray) -> None:
         """New row weights for the next solves (DexPilot's pinch weights change per posture)."""
         self.objective = Objective(self.objective.rows, np.asarray(weights, dtype=float))
         self._weighted_rows = self.objective.rows * self.objective.weights[:, None]
 
-    def _positions(self, q: np.ndarray, jacobian: bool) -> np.ndarray:
+    def _positions(self, z: np.ndarray, jacobian: bool) -> np.ndarray:
         m, d = self._model, self._data
-        d.qpos[self.hand.qpos_index] = q
+        d.qpos[self.hand.qpos_index] = self._coupling.joint_values(z)
         mujoco.mj_kinematics(m, d)
         if jacobian:
             mujoco.mj_comPos(m, d)
@@ -75,48 +83,54 @@ class TipSolver:
                 mujoco.mj_jacSite(m, d, self._jac[k], None, site)
         return d.site_xpos[self.hand.site_ids]
 
+    def _free_jacobian(self) -> np.ndarray:
+        """(n_sites, 3, n_free) from the last Jacobian evaluation."""
+        jac = self._jac[:, :, self._dofs]
+        return jac if self._joint_map is None else jac @ self._joint_map
+
     def positions_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tip positions (n_sites, 3) and their Jacobian (n_sites * 3, n_free) over the free joints."""
-        positions = self._positions(q, True).copy()
-        return positions, self._jac[:, :, self._dofs].reshape(-1, len(self._free)).copy()
+        """Tip positions (n_sites, 3) and their Jacobian (n_sites * 3, n_free) over the free coordinates."""
+        positions = self._positions(self._coupling.coordinate_values(q), True).copy()
+        return positions, self._free_jacobian().reshape(-1, len(self._free)).copy()
 
     def _residual(self, sites: np.ndarray, target_rows: np.ndarray) -> np.ndarray:
         return self.objective.weights[:, None] * (self.objective.rows @ sites - target_rows)
 
     def solve(self, target_rows: np.ndarray, start: np.ndarray, previous: np.ndarray | None = None):
-        """The posture (all hinges) whose tips best meet ``target_rows`` (r, 3), from ``start``; the
-        fixed joints keep their ``start`` values. Returns (q, iterations)."""
+        """The posture (all hinges) whose tips best meet ``target_rows`` (r, 3), from the posture
+        ``start``; the fixed joints keep their ``start`` values. Returns (q, iterations)."""
         opts = self.options
-        q = np.clip(np.array(start, dtype=float), self.hand.lower, self.hand.upper)
+        coupling = self._coupling
+        z = np.clip(coupling.coordinate_values(np.asarray(start, dtype=float)), coupling.lower, coupling.upper)
         free = self._free
-        anchor = None if previous is None or opts.smoothness <= 0 else previous[free]
+        anchor = None if previous is None or opts.smoothness <= 0 else coupling.coordinate_values(previous)[free]
         mu = opts.smoothness if anchor is not None else 0.0
-        residual = self._residual(self._positions(q, True), target_rows)
-        cost = float(np.sum(residual**2)) + (mu * float(np.sum((q[free] - anchor) ** 2)) if mu else 0.0)
+        residual = self._residual(self._positions(z, True), target_rows)
+        cost = float(np.sum(residual**2)) + (mu * float(np.sum((z[free] - anchor) ** 2)) if mu else 0.0)
         damping = opts.damping**2
         eye = np.eye(len(free))
         iterations = 0
         for iterations in range(1, opts.max_iterations + 1):  # noqa: B007 (the count is returned)
             if np.max(np.abs(residual)) < opts.tolerance and not mu:
                 break
-            jac = np.tensordot(self._weighted_rows, self._jac[:, :, self._dofs], axes=(1, 0)).reshape(-1, len(free))
+            jac = np.tensordot(self._weighted_rows, self._free_jacobian(), axes=(1, 0)).reshape(-1, len(free))
             gradient = jac.T @ residual.ravel()
             hessian = jac.T @ jac
             if mu:
-                gradient = gradient + mu * (q[free] - anchor)
+                gradient = gradient + mu * (z[free] - anchor)
                 hessian = hessian + mu * eye
-            step = _bounded_step(hessian, gradient, damping, q[free], self._lower, self._upper)
-            trial = q.copy()
-            trial[free] = np.clip(q[free] + step, self._lower, self._upper)
+            step = _bounded_step(hessian, gradient, damping, z[free], self._lower, self._upper)
+            trial = z.copy()
+            trial[free] = np.clip(z[free] + step, self._lower, self._upper)
             trial_residual = self._residual(self._positions(trial, False), target_rows)
             trial_cost = float(np.sum(trial_residual**2))
             if mu:
                 trial_cost += mu * float(np.sum((trial[free] - anchor) ** 2))
             if trial_cost < cost:
                 gain = cost - trial_cost
-                q, cost = trial, trial_cost
+                z, cost = trial, trial_cost
                 damping = max(damping / 3.0, 1e-12)
-                residual = self._residual(self._positions(q, True), target_rows)
+                residual = self._residual(self._positions(z, True), target_rows)
                 # a local minimum (an unreachable target): the step no longer lowers the cost noticeably
                 if np.max(np.abs(step)) < 1e-9 or gain <= 1e-6 * cost:
                     break
@@ -124,16 +138,17 @@ class TipSolver:
                 damping *= 4.0
                 if damping > 1e2:
                     break
-        return q, iterations
+        return coupling.joint_values(z), iterations
 
     def tip_errors(self, q: np.ndarray, site_targets: np.ndarray) -> np.ndarray:
         """Distance of each fingertip from its target (metres)."""
-        return np.linalg.norm(self._positions(q, False) - site_targets, axis=1)
+        return np.linalg.norm(self.hand.tips(q) - site_targets, axis=1)
 
     def solve_cold(self, site_targets: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One posture from ``start``; a digit left farther than ``restart_above`` from its target is solved
         again from the hand's other starts (rest, a quarter and three quarters of each range), keeping
-        per digit the closest solution (the digits are independent chains when the rows are positions)."""
+        per digit the closest solution (the digits are independent when the rows are positions and no
+        coordinate moves two digits)."""
         q, _ = self.solve(self.objective.targets(site_targets), start)
         errors = self.tip_errors(q, site_targets)
         if self.options.restart_above is None or np.all(errors <= self.options.restart_above):
@@ -143,9 +158,11 @@ class TipSolver:
             candidate, _ = self.solve(self.objective.targets(site_targets), other)
             candidate_errors = self.tip_errors(candidate, site_targets)
             if independent:
+                z, other_z = self._coupling.coordinate_values(q), self._coupling.coordinate_values(candidate)
                 for digit in np.flatnonzero(candidate_errors < errors):
-                    q[self._digit_joints[digit]] = candidate[self._digit_joints[digit]]
+                    z[self._digit_coordinates[digit]] = other_z[self._digit_coordinates[digit]]
                     errors[digit] = candidate_errors[digit]
+                q = self._coupling.joint_values(z)
             elif candidate_errors.sum() < errors.sum():
                 q, errors = candidate, candidate_errors
             if np.all(errors <= self.options.restart_above):
@@ -153,12 +170,14 @@ class TipSolver:
         return q, errors
 
     def _restarts(self, start: np.ndarray) -> list[np.ndarray]:
-        hand, free = self.hand, self._free
+        """Other starts (postures): the free coordinates at rest, a quarter and three quarters of their range."""
+        hand, free, coupling = self.hand, self._free, self._coupling
         starts = []
         for fraction in (None, 0.25, 0.75):
-            other = np.array(start, dtype=float)
-            other[free] = hand.rest[free] if fraction is None else self._lower + fraction * (self._upper - self._lower)
-            starts.append(other)
+            z = coupling.coordinate_values(np.array(start, dtype=float))
+            rest = coupling.coordinate_values(hand.rest)
+            z[free] = rest[free] if fraction is None else self._lower + fraction * (self._upper - self._lower)
+            starts.append(coupling.joint_values(z))
         return starts
 
     def solve_many(self, site_targets: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -226,7 +245,8 @@ class JointTable:
 
     def apply(self, hand: RobotHand, angles: np.ndarray, source_joints: tuple[str, ...]) -> tuple[np.ndarray, list]:
         """Hinge postures (N, n) of ``angles`` (N, len(source_joints)); a robot joint whose source joints
-        the data lacks stays at the hand's rest, and is returned in the list of joints held at rest."""
+        the data lacks stays at the hand's rest, and is returned in the list of joints held at rest.
+        Joints that follow another are set from their leader, whatever the table says of them."""
         angles = np.atleast_2d(np.asarray(angles, dtype=float))
         column = {j: k for k, j in enumerate(source_joints)}
         postures = np.tile(hand.rest, (len(angles), 1))
@@ -240,4 +260,5 @@ class JointTable:
                 self.gains[r, self.source_joints.index(s)] * angles[:, column[s]] for s in used
             )
             postures[:, hand.joints.index(joint)] = value
-        return np.clip(postures, hand.lower, hand.upper), held
+        # coupled joints follow their leader (a table names the leaders)
+        return np.clip(hand.coupling.enforce(postures), hand.lower, hand.upper), held
