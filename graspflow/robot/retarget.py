@@ -7,7 +7,11 @@ the thumb tip from a finger tip are DexPilot's inter-finger vectors. Each iterat
 Levenberg-Marquardt step on ``mj_jacSite`` Jacobians (the damping grows when a step raises the cost and
 shrinks when it lowers it); joint limits hold by projection, and a joint at a limit that the step
 pushes outward is held there for that step (an active set), so that the others still converge.
-For sequences each frame starts from the previous solution and a smoothness term pulls towards it.
+
+With position rows each digit is its own least-squares problem (no coordinate moves two tips): the
+digits of a whole batch of postures are then solved side by side, each with its own damping and its
+own stop, one kinematics pass per posture and iteration. For sequences each frame starts from the
+previous solution and a smoothness term pulls towards it.
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ class SolverOptions:
     max_iterations: int = 100
     tolerance: float = 1e-7  # metres: stop once every objective row is this close
     smoothness: float = 0.0  # m^2/rad^2: weight of |q - q_previous|^2 in sequences
-    restart_above: float | None = 5e-3  # metres: a cold-started digit this far off is solved again
+    restart_above: float | None = 5e-3  # metres: a cold-started digit this far off may be solved again
+    settle: float = 1e-4  # a step that lowers the cost by less than this fraction ends the solve
 
 
 @dataclass(frozen=True)
@@ -43,6 +48,9 @@ class Objective:
     def targets(self, points: np.ndarray) -> np.ndarray:
         """The objective's target rows for site targets (n_sites, 3)."""
         return self.rows @ points
+
+
+SEED_SAMPLES = 1024  # sampled postures that seed cold starts
 
 
 class TipSolver:
@@ -64,14 +72,28 @@ class TipSolver:
             self._dofs, self._joint_map = hand.dof_index, coupling.matrix[:, self._free]
         self._jac = np.zeros((len(hand.site_ids), 3, hand.model.nv))
         self._weighted_rows = self.objective.rows * self.objective.weights[:, None]
-        self._digit_coordinates = [coupling.moved_by(hand.chain(site)) for site in hand.site_ids]
+        # the free coordinates that move each tip (a fixed wrist moves them all, but never moves)
+        self._digit_coordinates = [
+            np.intersect1d(coupling.moved_by(hand.chain(site)), self._free) for site in hand.site_ids
+        ]
         shared = sum(len(c) for c in self._digit_coordinates) != len(np.unique(np.concatenate(self._digit_coordinates)))
         self._independent_digits = np.array_equal(self.objective.rows, np.eye(len(hand.site_ids))) and not shared
+        if self._independent_digits:
+            self._blocks = _DigitBlocks(self._digit_coordinates, self._free, self._lower, self._upper)
+        self._reweight_blocks()
+        self._samples = None
+        self._last = None  # the coordinates, tips and Jacobians of the last solution
 
     def reweight(self, weights: np.ndarray) -> None:
         """New row weights for the next solves (DexPilot's pinch weights change per posture)."""
         self.objective = Objective(self.objective.rows, np.asarray(weights, dtype=float))
         self._weighted_rows = self.objective.rows * self.objective.weights[:, None]
+        self._reweight_blocks()
+        self._last = None
+
+    def _reweight_blocks(self) -> None:
+        if self._independent_digits:  # each digit's Jacobian block: its row weight, padding zeroed
+            self._block_weights = self._blocks.real[:, None, :] * self.objective.weights[:, None, None]
 
     def _positions(self, z: np.ndarray, jacobian: bool) -> np.ndarray:
         m, d = self._model, self._data
@@ -99,12 +121,21 @@ class TipSolver:
     def solve(self, target_rows: np.ndarray, start: np.ndarray, previous: np.ndarray | None = None):
         """The posture (all hinges) whose tips best meet ``target_rows`` (r, 3), from the posture
         ``start``; the fixed joints keep their ``start`` values. Returns (q, iterations)."""
+        return self._solve(target_rows, start, previous, None)
+
+    def _solve(self, target_rows, start, previous, digits):
+        """``solve``; with independent digits only those of the mask ``digits`` (None: all) move."""
         opts = self.options
         coupling = self._coupling
         z = np.clip(coupling.coordinate_values(np.asarray(start, dtype=float)), coupling.lower, coupling.upper)
         free = self._free
         anchor = None if previous is None or opts.smoothness <= 0 else coupling.coordinate_values(previous)[free]
         mu = opts.smoothness if anchor is not None else 0.0
+        if self._independent_digits:
+            batch_anchor = None if anchor is None else anchor[None]
+            batch_digits = None if digits is None else np.asarray(digits, dtype=bool)[None]
+            z, iterations = self._solve_digits(target_rows[None], z[None], batch_anchor, mu, batch_digits)
+            return coupling.joint_values(z[0]), iterations
         residual = self._residual(self._positions(z, True), target_rows)
         cost = float(np.sum(residual**2)) + (mu * float(np.sum((z[free] - anchor) ** 2)) if mu else 0.0)
         damping = opts.damping**2
@@ -132,7 +163,7 @@ class TipSolver:
                 damping = max(damping / 3.0, 1e-12)
                 residual = self._residual(self._positions(z, True), target_rows)
                 # a local minimum (an unreachable target): the step no longer lowers the cost noticeably
-                if np.max(np.abs(step)) < 1e-9 or gain <= 1e-6 * cost:
+                if np.max(np.abs(step)) < 1e-9 or gain <= opts.settle * cost:
                     break
             else:
                 damping *= 4.0
@@ -140,54 +171,174 @@ class TipSolver:
                     break
         return coupling.joint_values(z), iterations
 
+    def _evaluate(self, z: np.ndarray, postures: np.ndarray, positions: np.ndarray, jacobians: np.ndarray) -> None:
+        """Fill ``positions`` (B, n_sites, 3) and the weighted digit Jacobians ``jacobians`` (B, n_sites,
+        3, K) of the coordinates ``z`` (B, n_coords) for the batch rows ``postures``."""
+        if not len(postures):
+            return
+        full = np.empty((len(postures), *self._jac.shape))
+        for k, b in enumerate(postures):
+            positions[b] = self._positions(z[b], True)
+            full[k] = self._jac
+        jac = full[:, :, :, self._dofs]
+        if self._joint_map is not None:
+            jac = jac @ self._joint_map
+        # (B, n_sites, 3, K): each digit's columns, the padding zeroed
+        blocks = jac[
+            :, self._blocks.rows[:, :, None], np.arange(3)[None, :, None], self._blocks.index_or_zero[:, None, :]
+        ]
+        jacobians[postures] = blocks * self._block_weights
+
+    def _solve_digits(self, target_rows, z, anchor, mu, digits):
+        """Levenberg-Marquardt on a batch of postures (B, n_sites, 3 targets; coordinates z (B, n_coords)),
+        each digit of each posture apart: a digit's tip depends on its own coordinates only, so each keeps
+        its own damping, accepts or rejects its own steps and stops on its own, and the linear algebra of
+        the whole batch is done at once. Returns the coordinates and the iterations of the slowest."""
+        opts, blocks = self.options, self._blocks
+        z = np.array(z, dtype=float)
+        batch = len(z)
+        weights = self.objective.weights[None, :, None]
+        zb = z[:, self._free][:, blocks.index_or_zero] * blocks.real
+        if anchor is not None:
+            anchor = anchor[:, blocks.index_or_zero] * blocks.real
+        if self._last is not None and np.array_equal(self._last[0], z):
+            # a warm start from the last solution (a sequence's previous frame): its tips and Jacobians hold
+            positions, jac = self._last[1].copy(), self._last[2].copy()
+        else:
+            positions = np.empty(target_rows.shape)
+            jac = np.empty((*target_rows.shape, blocks.index.shape[1]))
+            self._evaluate(z, np.arange(batch), positions, jac)
+        residual = weights * (positions - target_rows)
+        cost = np.sum(residual**2, axis=2)
+        if mu:
+            cost = cost + mu * np.sum((zb - anchor) ** 2, axis=2)
+        damping = np.full(cost.shape, opts.damping**2)
+        done = np.zeros(cost.shape, dtype=bool) if digits is None else ~np.asarray(digits, dtype=bool)
+        trial_positions, trial_jac = positions.copy(), jac.copy()
+        iterations = 0
+        for iterations in range(1, opts.max_iterations + 1):  # noqa: B007 (the count is returned)
+            if not mu:
+                done |= np.max(np.abs(residual), axis=2) < opts.tolerance
+            moving = np.flatnonzero(~done.all(axis=1))
+            if not len(moving):
+                break
+            transposed = jac.swapaxes(2, 3)
+            gradient = (transposed @ residual[..., None])[..., 0]
+            hessian = transposed @ jac
+            if mu:
+                gradient = gradient + mu * (zb - anchor)
+                hessian = hessian + mu * blocks.eye
+            step = blocks.steps(hessian, gradient, damping, zb)
+            step[done] = 0.0
+            trial = np.clip(zb + step, blocks.lower, blocks.upper) * blocks.real
+            trial_z = z.copy()
+            trial_z[:, blocks.coordinates] = trial[:, blocks.real]
+            self._evaluate(trial_z, moving, trial_positions, trial_jac)
+            trial_residual = weights * (trial_positions - target_rows)
+            trial_cost = np.sum(trial_residual**2, axis=2)
+            if mu:
+                trial_cost = trial_cost + mu * np.sum((trial - anchor) ** 2, axis=2)
+            better = (trial_cost < cost) & ~done
+            gain = cost - trial_cost
+            zb[better], residual[better], jac[better] = trial[better], trial_residual[better], trial_jac[better]
+            positions[better] = trial_positions[better]
+            cost[better] = trial_cost[better]
+            z[:, blocks.coordinates] = zb[:, blocks.real]
+            damping[better] = np.maximum(damping[better] / 3.0, 1e-12)
+            damping[~better & ~done] *= 4.0
+            # a local minimum (an unreachable target): the step no longer lowers the cost noticeably
+            settled = better & ((np.max(np.abs(step), axis=2) < 1e-9) | (gain <= opts.settle * cost))
+            done |= settled | (damping > 1e2)
+        self._last = (z.copy(), positions, jac)
+        return z, iterations
+
+    def _sample_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Quasi-random postures of the free coordinates (a scrambled Sobol set, fixed seed) and their
+        fingertips: where a digit that ends far off starts again."""
+        if self._samples is None:
+            from scipy.stats import qmc
+
+            coupling, free = self._coupling, self._free
+            unit = qmc.Sobol(len(free), scramble=True, seed=0).random(SEED_SAMPLES)
+            z = np.tile(coupling.coordinate_values(self.hand.rest), (SEED_SAMPLES, 1))
+            z[:, free] = self._lower + unit * (self._upper - self._lower)
+            tips = np.array([self.hand.tips(coupling.joint_values(x)) for x in z])
+            self._samples = (z, tips)
+        return self._samples
+
     def tip_errors(self, q: np.ndarray, site_targets: np.ndarray) -> np.ndarray:
         """Distance of each fingertip from its target (metres)."""
         return np.linalg.norm(self.hand.tips(q) - site_targets, axis=1)
 
     def solve_cold(self, site_targets: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One posture from ``start``; a digit left farther than ``restart_above`` from its target is solved
-        again from the hand's other starts (rest, a quarter and three quarters of each range), keeping
-        per digit the closest solution (the digits are independent when the rows are positions and no
-        coordinate moves two digits)."""
-        q, _ = self.solve(self.objective.targets(site_targets), start)
-        errors = self.tip_errors(q, site_targets)
-        if self.options.restart_above is None or np.all(errors <= self.options.restart_above):
-            return q, errors
-        independent = self._independent_digits
-        for other in self._restarts(start):
-            candidate, _ = self.solve(self.objective.targets(site_targets), other)
-            candidate_errors = self.tip_errors(candidate, site_targets)
-            if independent:
-                z, other_z = self._coupling.coordinate_values(q), self._coupling.coordinate_values(candidate)
-                for digit in np.flatnonzero(candidate_errors < errors):
-                    z[self._digit_coordinates[digit]] = other_z[self._digit_coordinates[digit]]
-                    errors[digit] = candidate_errors[digit]
-                q = self._coupling.joint_values(z)
-            elif candidate_errors.sum() < errors.sum():
-                q, errors = candidate, candidate_errors
-            if np.all(errors <= self.options.restart_above):
-                break
-        return q, errors
-
-    def _restarts(self, start: np.ndarray) -> list[np.ndarray]:
-        """Other starts (postures): the free coordinates at rest, a quarter and three quarters of their range."""
-        hand, free, coupling = self.hand, self._free, self._coupling
-        starts = []
-        for fraction in (None, 0.25, 0.75):
-            z = coupling.coordinate_values(np.array(start, dtype=float))
-            rest = coupling.coordinate_values(hand.rest)
-            z[free] = rest[free] if fraction is None else self._lower + fraction * (self._upper - self._lower)
-            starts.append(coupling.joint_values(z))
-        return starts
+        """One posture from ``start`` and its tip errors (see :meth:`solve_many`)."""
+        postures, errors = self.solve_many(np.asarray(site_targets)[None], start)
+        return postures[0], errors[0]
 
     def solve_many(self, site_targets: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Independent postures (cold start from ``start`` each): joints (N, n) and tip errors (N, n_sites)."""
+        """Independent postures, each cold-started from ``start``: joints (N, n) and tip errors (N, n_sites).
+
+        A digit left farther than ``restart_above`` from its target is solved again from the sampled
+        posture (:meth:`_sample_table`) whose tip is nearest its target, when that sample is already
+        closer than the solution: a local minimum to leave. A target out of the digit's reach leaves the
+        solution closer than any sample, and is not solved again.
+        """
         site_targets = np.asarray(site_targets, dtype=float)
-        postures = np.empty((len(site_targets), len(self.hand.joints)))
-        errors = np.empty((len(site_targets), len(self.hand.site_ids)))
-        for k, targets in enumerate(site_targets):
-            postures[k], errors[k] = self.solve_cold(targets, start)
-        return postures, errors
+        n = len(site_targets)
+        coupling = self._coupling
+        if not self._independent_digits:
+            postures = np.array([self._solve_general_cold(t, start) for t in site_targets]).reshape(n, -1)
+            return postures, np.array([self.tip_errors(q, t) for q, t in zip(postures, site_targets, strict=True)])
+        z0 = np.clip(coupling.coordinate_values(np.asarray(start, dtype=float)), coupling.lower, coupling.upper)
+        rows = self.objective.targets(np.moveaxis(site_targets, 0, 1).reshape(len(self.hand.site_ids), -1))
+        target_rows = np.moveaxis(rows.reshape(len(self.hand.site_ids), n, 3), 1, 0)
+        z, _ = self._solve_digits(target_rows, np.tile(z0, (n, 1)), None, 0.0, None)
+        errors = self._errors(z, site_targets)
+        if self.options.restart_above is not None:
+            z, errors = self._restart_far_digits(z, errors, site_targets, target_rows)
+        return coupling.joint_values(z), errors
+
+    def _errors(self, z: np.ndarray, site_targets: np.ndarray) -> np.ndarray:
+        postures = self._coupling.joint_values(z)
+        return np.array([self.tip_errors(q, t) for q, t in zip(postures, site_targets, strict=True)])
+
+    def _restart_far_digits(self, z, errors, site_targets, target_rows):
+        samples_z, sample_tips = self._sample_table()
+        distances = np.linalg.norm(sample_tips[:, None] - site_targets[None], axis=3)  # (samples, N, n_sites)
+        nearest = np.argmin(distances, axis=0)
+        closer = np.take_along_axis(distances, nearest[None], axis=0)[0] < errors
+        again = (errors > self.options.restart_above) & closer
+        postures = np.flatnonzero(again.any(axis=1))
+        if not len(postures):
+            return z, errors
+        start = z[postures].copy()
+        for k, b in enumerate(postures):
+            for digit in np.flatnonzero(again[b]):
+                coordinates = self._digit_coordinates[digit]
+                start[k, coordinates] = samples_z[nearest[b, digit], coordinates]
+        solved, _ = self._solve_digits(target_rows[postures], start, None, 0.0, again[postures])
+        new_errors = self._errors(solved, site_targets[postures])
+        for k, b in enumerate(postures):
+            for digit in np.flatnonzero(again[b] & (new_errors[k] < errors[b])):
+                coordinates = self._digit_coordinates[digit]
+                z[b, coordinates] = solved[k, coordinates]
+                errors[b, digit] = new_errors[k, digit]
+        return z, errors
+
+    def _solve_general_cold(self, site_targets: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Coupled rows (DexPilot's vectors): from ``start``, and again from the sample nearest in all
+        tips when a tip ends farther than ``restart_above``; the better of the two."""
+        rows = self.objective.targets(site_targets)
+        q, _ = self.solve(rows, start)
+        errors = self.tip_errors(q, site_targets)
+        if self.options.restart_above is None or np.all(errors <= self.options.restart_above):
+            return q
+        samples_z, sample_tips = self._sample_table()
+        z = self._coupling.coordinate_values(np.asarray(start, dtype=float)).copy()
+        nearest = int(np.argmin(np.sum((sample_tips - site_targets) ** 2, axis=(1, 2))))
+        z[self._free] = samples_z[nearest, self._free]
+        other, _ = self.solve(rows, self._coupling.joint_values(z))
+        return other if self.tip_errors(other, site_targets).sum() < errors.sum() else q
 
     def solve_sequence(self, site_targets: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A movement: each frame warm-started from the previous solution and pulled towards it."""
@@ -199,8 +350,45 @@ class TipSolver:
         for k, targets in enumerate(site_targets):
             current, _ = self.solve(self.objective.targets(targets), current, previous)
             postures[k], previous = current, current
-            errors[k] = self.tip_errors(current, targets)
+            if self._independent_digits:  # the solver's own tips at the solution
+                errors[k] = np.linalg.norm(self._last[1][0] - targets, axis=1)
+            else:
+                errors[k] = self.tip_errors(current, targets)
         return postures, errors
+
+
+class _DigitBlocks:
+    """Each digit's free coordinates as one row of a zero-padded (n_digits, K) layout, for solving
+    the digits' independent least-squares problems side by side."""
+
+    def __init__(self, digit_coordinates, free, lower, upper):
+        position = {int(c): k for k, c in enumerate(free)}
+        columns = [[position[int(c)] for c in coords if int(c) in position] for coords in digit_coordinates]
+        n, width = len(columns), max(1, max(len(c) for c in columns))
+        self.index = np.full((n, width), len(free))  # len(free): the padding column
+        for d, cols in enumerate(columns):
+            self.index[d, : len(cols)] = cols
+        self.rows = np.arange(n)[:, None]
+        self.real = self.index < len(free)
+        self.index_or_zero = np.where(self.real, self.index, 0)
+        self.coordinates = np.asarray(free)[self.index[self.real]]  # row-major order of the real cells
+        self.lower = np.where(self.real, np.append(lower, 0.0)[self.index], 0.0)
+        self.upper = np.where(self.real, np.append(upper, 0.0)[self.index], 0.0)
+        self.eye = np.eye(width)[None] * self.real[:, :, None]
+        self.identity = np.eye(width)
+        self.pad_identity = self.identity * ~self.real[:, :, None]  # padding rows solve to a zero step
+        self.lower_reached, self.upper_reached = self.lower + 1e-12, self.upper - 1e-12
+
+    def steps(self, hessian, gradient, damping, z) -> np.ndarray:
+        """Damped projected Gauss-Newton steps (n, K): a coordinate at a limit whose gradient points
+        outward is held there (its row and column taken out), as in Bertsekas' projected Newton method."""
+        held = ((z <= self.lower_reached) & (gradient > 0)) | ((z >= self.upper_reached) & (gradient < 0))
+        if held.any():
+            keep = ~held & self.real
+            hessian = hessian * (keep[..., :, None] & keep[..., None, :]) + self.identity * held[..., :, None]
+            gradient = gradient * keep
+        system = hessian + self.pad_identity + damping[..., None, None] * self.identity
+        return -np.linalg.solve(system, gradient[..., None])[..., 0]
 
 
 def _bounded_step(hessian, gradient, damping, q, lower, upper) -> np.ndarray:
