@@ -4,11 +4,13 @@ postures (Shadow, Allegro, LEAP from MuJoCo Menagerie; the iCub and an RBO Hand 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from graspflow.errors import InputError
 from graspflow.io.artifacts import Table
 from graspflow.map.config import MapConfig
 from graspflow.map.figures import FIGURES
+from graspflow.map.keypoints import keypoint_grasps, map_keypoint_postures
 from graspflow.map.policies import map_policies, policy_rebuild_error
 from graspflow.map.renders import render_grasps
 from graspflow.map.run import (
@@ -53,6 +55,11 @@ def reads(config) -> list[Input]:
         items.append(TableInput("decompose", "synergies", required=False))
     if cfg.policies is not None:
         items += [TableInput("decompose", t, required=False) for t in POLICY_TABLES]
+    if cfg.keypoints is not None:
+        items += [
+            TableInput("ingest", "keypoints", required=False),
+            TableInput("fit", "keypoint_angles", required=False),
+        ]
     if cfg.grasp_types:
         items += [TableInput("taxonomy", "eigenspaces", required=False)]
         items += [TableInput("taxonomy", "eigenspace_basis", required=False)]
@@ -89,13 +96,19 @@ def run(ctx: StageContext) -> StageResult:
         cfg.methods,
         ctx.progress("map hands x methods", len(cfg.hands) * len(cfg.methods)),
     )
-    errors = retarget_errors(robot_postures, scales)
     if cfg.render and "position" in cfg.methods:
         notes.append(
             render_grasps(
                 ctx.output_path(RENDERED), postures, joints, robot_postures, humans, retargeters, cfg.figure_grasps
             )
         )
+    if cfg.keypoints is not None and ctx.has("ingest", "keypoints"):
+        grasps = keypoint_grasps(ctx.read("ingest", "keypoints"), trials, cfg.keypoints.max_grasps)
+        fitted = ctx.read("fit", "keypoint_angles") if ctx.has("fit", "keypoint_angles") else None
+        from_keypoints, keypoint_notes = map_keypoint_postures(grasps, fitted, retargeters, cfg.methods)
+        robot_postures = pd.concat([robot_postures, from_keypoints], ignore_index=True)
+        notes += keypoint_notes
+    errors = retarget_errors(robot_postures, scales)
     tables = {"robot_postures": Table(robot_postures), "retarget_errors": Table(errors)}
     if cfg.synergies is not None and ctx.has("decompose", "synergies"):
         tables["robot_synergies"] = Table(
@@ -129,8 +142,9 @@ def run(ctx: StageContext) -> StageResult:
         f"by {', '.join(cfg.methods)}",
         *(f"{name}: scale {r.hand.alignment.derivation}" for name, r in retargeters.items()),
         *(
-            f"{row.hand}/{row.method}: tip error median {row.tip_error_median_m * 1000:.2f} mm, "
-            f"95th {row.tip_error_p95_m * 1000:.2f} mm, precision grasps kept {row.precision_kept:.0%}"
+            f"{row.hand}/{row.method}{' (keypoints)' if row.source == 'keypoints' else ''}: tip error median "
+            f"{row.tip_error_median_m * 1000:.2f} mm, 95th {row.tip_error_p95_m * 1000:.2f} mm, "
+            f"precision grasps kept {row.precision_kept:.0%}"
             for row in errors.itertuples()
         ),
         *notes,
@@ -141,7 +155,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="map",
-    code_version="3",
+    code_version="4",
     section=MapConfig,
     reads=reads,
     writes=Outputs(tables=MAP_TABLES, files=(RENDERED,)),

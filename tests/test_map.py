@@ -177,6 +177,7 @@ def test_synergy_directions_are_linear_for_the_joint_table(hands):
 def test_retarget_errors_count_kept_pinches():
     frame = pd.DataFrame(
         {
+            "source": "joint_angles",
             "hand": "h",
             "method": "position",
             "tip_error_thumb_m": [0.001, 0.002, 0.003, 0.004],
@@ -289,3 +290,32 @@ def read_labels(root) -> list[str]:
     import pandas as pd
 
     return sorted(set(pd.read_csv(root / "data" / "mocap" / "S1_session1_trials.csv")["label"].astype(str)))
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_keypoint_palm_frame_recovers_the_model_tips(side):
+    """Keypoints of graspflow's nominal hand, moved rigidly (and mirrored for a left hand), give back
+    the model's palm-frame fingertips."""
+    from scipy.spatial.transform import Rotation
+
+    from graspflow.map.keypoints import keypoint_palm_tips
+
+    geometry = HandGeometry.nominal(0.185)
+    human = HumanHand.nominal(0.185)
+    rng = np.random.default_rng(4)
+    lower, upper = human_tree().bounds()
+    joints = human_tree().joints[8:]  # the finger and thumb joints, wrist at zero
+    angles = rng.uniform(lower[8:], upper[8:], (6, len(joints))) * 0.6
+    tips = human.tips(angles, joints)
+    mirror = np.diag([1.0, -1.0 if side == "left" else 1.0, 1.0])
+    rows = []
+    for k in range(len(angles)):
+        rotation, offset = Rotation.random(random_state=k).as_matrix(), rng.normal(0, 0.3, 3)
+        place = lambda p: offset + rotation @ (mirror @ np.asarray(p))  # noqa: B023, E731
+        row = {"side": side}
+        points = {"wrist": np.zeros(3), "index_1": geometry.mcp["index"], "middle_1": geometry.mcp["middle"]}
+        points |= {f"{d}_4": tips[k, i] for i, d in enumerate(DIGITS)}
+        for name, point in points.items():
+            row |= dict(zip((f"{name}_x", f"{name}_y", f"{name}_z"), place(point), strict=True))
+        rows.append(row)
+    np.testing.assert_allclose(keypoint_palm_tips(pd.DataFrame(rows)), tips, atol=1e-9)

@@ -19,6 +19,7 @@ from graspflow.io.contactpose import (
 from graspflow.io.icub import find_icub_files, read_icub_grasp
 from graspflow.io.qualisys import read_qualisys_tsv
 from graspflow.map.config import MapConfig
+from graspflow.map.keypoints import keypoint_palm_tips
 from graspflow.map.policies import map_policies, policy_rebuild_error
 from graspflow.map.run import Retargeter
 from graspflow.robot.hand import load_hand
@@ -97,6 +98,13 @@ ingest:
     keypoints = read_table(out / "keypoints.parquet")
     assert len(keypoints) == 5
     assert all(f"{k}_{a}" in keypoints.columns for k in OPENPOSE21 for a in "xyz")
+    # the map stage's palm frame of each real hand, left hands mirrored: the little fingertip lies ulnar of
+    # the index fingertip and the middle fingertip a hand's length out, on both sides
+    grasps = keypoints.rename(columns={"hand": "side"})
+    assert set(grasps.side) == {"left", "right"}
+    tips = keypoint_palm_tips(grasps)
+    assert np.all(tips[:, 4, 1] < tips[:, 1, 1])
+    assert np.all((np.linalg.norm(tips[:, 2], axis=1) > 0.08) & (np.linalg.norm(tips[:, 2], axis=1) < 0.22))
     angles = read_table(out / "joint_angles.parquet")
     assert list(angles.columns[5:]) == list(ICUB9)
     assert np.nanmax(np.abs(angles[list(ICUB9)].to_numpy())) < np.pi  # degrees became radians

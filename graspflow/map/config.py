@@ -49,6 +49,12 @@ class PolicySettings(StrictModel):
     primitives: list[PositiveInt] = Field([1, 2, 3], description="policies with k = each of these primitives")
 
 
+class KeypointSettings(StrictModel):
+    """ContactPose hand keypoints (ingest ``keypoints``) as a second source of grasps."""
+
+    max_grasps: PositiveInt | None = Field(300, description="grasp hands mapped, thinned evenly (None: all)")
+
+
 class MapConfig(StrictModel):
     hands: list[str] = Field(["shadow", "allegro", "leap", "icub", "rbo3"], description="hands of the registry")
     methods: list[Method] = Field(["joint", "position", "vector"])
@@ -64,6 +70,7 @@ class MapConfig(StrictModel):
     grasp_types: bool = Field(True, description="map each named eigenspace's mean and 1-D ends")
     sequences: SequenceSettings = SequenceSettings()
     policies: PolicySettings | None = PolicySettings()
+    keypoints: KeypointSettings | None = KeypointSettings()
     figure_grasps: PositiveInt = Field(10, description="grasps drawn human beside robot")
     render: bool = Field(True, description="also render those grasps with MuJoCo (needs EGL or OSMesa)")
 

@@ -14,7 +14,7 @@ def human_beside_robot(robot_postures: pd.DataFrame, n_grasps: int = 10):
     """Fingertips of the first grasps, human and each hand (position method, human palm frame, mm):
     side view (distal x against dorsal z) with the digits joined to the wrist."""
     plt = pyplot()
-    frame = robot_postures[robot_postures["method"] == "position"]
+    frame = robot_postures[(robot_postures["method"] == "position") & (robot_postures["source"] == "joint_angles")]
     hands = list(dict.fromkeys(frame["hand"]))
     grasps = frame.drop_duplicates(["subject", "session", "trial"]).head(n_grasps)
     fig, axes = plt.subplots(len(hands), len(grasps), figsize=(1.6 * len(grasps), 1.9 * len(hands)), squeeze=False)
@@ -47,8 +47,11 @@ def human_beside_robot(robot_postures: pd.DataFrame, n_grasps: int = 10):
 def tip_errors(retarget_errors: pd.DataFrame):
     """Median and 95th percentile tip error per hand and method (robot millimetres)."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6, 3))
-    labels = [f"{h}\n{m}" for h, m in zip(retarget_errors["hand"], retarget_errors["method"], strict=True)]
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.35 * len(retarget_errors)), 3))
+    labels = [
+        f"{h}\n{m}" + ("\nkeypoints" if s == "keypoints" else "")
+        for s, h, m in zip(retarget_errors["source"], retarget_errors["hand"], retarget_errors["method"], strict=True)
+    ]
     x = np.arange(len(labels))
     ax.bar(x - 0.2, retarget_errors["tip_error_median_m"] * 1000, 0.4, label="median")
     ax.bar(x + 0.2, retarget_errors["tip_error_p95_m"] * 1000, 0.4, label="95th percentile")

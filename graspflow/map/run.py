@@ -145,9 +145,8 @@ def final_postures(angles: pd.DataFrame, trials: pd.DataFrame, joints: tuple[str
     return postures.frame[postures.frame["step"] == 1].drop(columns="step").reset_index(drop=True)
 
 
-def _posture_rows(
+def posture_columns(
     retargeter: Retargeter,
-    method: str,
     postures: np.ndarray,
     targets: np.ndarray,
     human_tips: np.ndarray,
@@ -198,18 +197,21 @@ def map_postures(
         mapped, held = retargeter.map(method, angles, joints, tips)
         if held:
             notes.append(f"{name}/{method}: {', '.join(held)} held at rest (the data lacks their human joints)")
-        columns = _posture_rows(retargeter, method, mapped, retargeter.targets(tips), tips)
+        columns = posture_columns(retargeter, mapped, retargeter.targets(tips), tips)
         piece = postures[[*IDS, "frame", "label"]].copy()
+        piece["side"] = "right"  # the fitted hand models are right hands
         piece.insert(0, "method", method)
         piece.insert(0, "hand", name)
+        piece.insert(0, "source", "joint_angles")
         pieces.append(pd.concat([piece, pd.DataFrame(columns, index=piece.index)], axis=1))
     return pd.concat(pieces, ignore_index=True), notes
 
 
 def retarget_errors(robot_postures: pd.DataFrame, scales: Mapping[str, float]) -> pd.DataFrame:
-    """Per hand and method: tip errors (median, 95th percentile), precision grasps kept, penetration."""
+    """Per source, hand and method: tip errors (median, 95th percentile), precision grasps kept,
+    penetration."""
     rows = []
-    for (hand, method), frame in robot_postures.groupby(["hand", "method"], sort=False):
+    for (source, hand, method), frame in robot_postures.groupby(["source", "hand", "method"], sort=False):
         digits = [c for c in frame.columns if c.startswith("tip_error_") and c != "tip_error_mean_m"]
         errors = frame[digits].to_numpy(dtype=float)
         errors = errors[np.isfinite(errors)]
@@ -217,6 +219,7 @@ def retarget_errors(robot_postures: pd.DataFrame, scales: Mapping[str, float]) -
         kept = (frame.loc[precision, "robot_thumb_index_m"] < 0.02 * scales[hand]).mean() if precision.any() else np.nan
         rows.append(
             {
+                "source": source,
                 "hand": hand,
                 "method": method,
                 "postures": len(frame),
