@@ -36,6 +36,8 @@ class Coupling:
 
     def joint_values(self, z: np.ndarray) -> np.ndarray:
         """Hinge values (..., n_joints) of coordinates (..., n_coords)."""
+        if self.is_identity:  # no joint follows another: the coordinates are the hinges
+            return np.array(z, dtype=float)
         return self.offset + np.asarray(z) @ self.matrix.T
 
     def coordinate_values(self, q: np.ndarray) -> np.ndarray:

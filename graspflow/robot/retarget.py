@@ -50,7 +50,8 @@ class Objective:
         return self.rows @ points
 
 
-SEED_SAMPLES = 1024  # sampled postures that seed cold starts
+SEED_SAMPLES = 1024  # sampled postures that restart far-off digits
+HELD_STIFFNESS = 1e12  # the diagonal that holds a coordinate at its limit for one step
 
 
 class TipSolver:
@@ -376,19 +377,17 @@ class _DigitBlocks:
         self.upper = np.where(self.real, np.append(upper, 0.0)[self.index], 0.0)
         self.eye = np.eye(width)[None] * self.real[:, :, None]
         self.identity = np.eye(width)
-        self.pad_identity = self.identity * ~self.real[:, :, None]  # padding rows solve to a zero step
         self.lower_reached, self.upper_reached = self.lower + 1e-12, self.upper - 1e-12
 
     def steps(self, hessian, gradient, damping, z) -> np.ndarray:
         """Damped projected Gauss-Newton steps (n, K): a coordinate at a limit whose gradient points
-        outward is held there (its row and column taken out), as in Bertsekas' projected Newton method."""
+        outward is held there, as in Bertsekas' projected Newton method."""
         held = ((z <= self.lower_reached) & (gradient > 0)) | ((z >= self.upper_reached) & (gradient < 0))
-        if held.any():
-            keep = ~held & self.real
-            hessian = hessian * (keep[..., :, None] & keep[..., None, :]) + self.identity * held[..., :, None]
-            gradient = gradient * keep
-        system = hessian + self.pad_identity + damping[..., None, None] * self.identity
-        return -np.linalg.solve(system, gradient[..., None])[..., 0]
+        # A held (or padding) coordinate gets no gradient and a stiff diagonal: its step is nil, and the
+        # others solve as if it were taken out.
+        diagonal = damping[..., None] + HELD_STIFFNESS * (held | ~self.real)
+        system = hessian + diagonal[..., None] * self.identity
+        return -np.linalg.solve(system, (gradient * ~held)[..., None])[..., 0]
 
 
 def _bounded_step(hessian, gradient, damping, q, lower, upper) -> np.ndarray:
