@@ -76,8 +76,10 @@ def map_retargeting() -> list[Figure]:
     begin = time.perf_counter()
     _, warm_errors = solver.solve_sequence(sequence, hand.mid)
     warm_rate = len(sequence) / (time.perf_counter() - begin)
+    # the baseline processes the frames as a sequence does, one after the other, each from a cold start
     begin = time.perf_counter()
-    solver.solve_many(sequence, hand.mid)
+    for targets in sequence:
+        solver.solve_cold(targets, hand.mid)
     per_frame_rate = len(sequence) / (time.perf_counter() - begin)
     return [
         figure(
@@ -98,7 +100,7 @@ def map_retargeting() -> list[Figure]:
             warm_rate,
             "frames/s",
             higher_is_better=True,
-            baseline="the same solver cold-started at every frame",
+            baseline="the same solver cold-started at every frame, frame by frame",
             baseline_value=per_frame_rate,
             notes=f"{len(sequence)} frames of one lab grasp at 60 Hz; mean tip error {warm_errors.mean() * 1e3:.3f} mm",
             bar=5000.0,

@@ -41,3 +41,7 @@ map:
   # icub and rbo3 (an approximation) are built by graspflow
   hands: [shadow, allegro, leap, icub, rbo3]
   methods: [joint, position, vector]
+simulate:
+  # seed 002 Table I: each hand grasps seed 002's eight objects, preshaped by the cuboid policy with
+  # k = 3, 2, 1 primitives and by enveloping alone
+  hands: [shadow, allegro, leap, icub, rbo3]

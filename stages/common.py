@@ -104,24 +104,6 @@ def single_stage_app(stage: Stage) -> typer.Typer:
     return app
 
 
-def not_built_app(stage: str, planned: str) -> typer.Typer:
-    """A placeholder command for a stage of the design that this version does not implement yet."""
-    app = typer.Typer(add_completion=False, rich_markup_mode=None)
-
-    @app.command(help=f"The {stage} stage. Not built yet in this version (planned: {planned}).")
-    @user_errors
-    def command(config: Annotated[Path, typer.Argument(help="YAML config file.")]) -> None:
-        import graspflow
-        from graspflow.errors import StageNotBuiltError
-
-        raise StageNotBuiltError(
-            f"grasp-{stage}: the {stage} stage is not built yet in graspflow {graspflow.__version__} "
-            f"(planned: {planned})"
-        )
-
-    return app
-
-
 def joint_angles_input(config, source: str = "auto"):
     """The joint_angles a posture stage reads: fit's (mocap) or ingest's (glove data, robot logs);
     ``auto`` takes fit's when the config has a fit section."""

@@ -213,35 +213,6 @@ def test_grasp_map_rejects_bad_config_in_one_line(tmp_path, section, message):
     assert not (tmp_path / "runs").exists()
 
 
-@pytest.fixture(scope="module")
-def small_map_run(tmp_path_factory):
-    """A small lab (one subject, two grasps, four iCub demonstrations) through fit, decompose and map onto
-    the two hands graspflow builds."""
-    from typer.testing import CliRunner
-
-    from stages.main import app
-    from tests.conftest import lab_mocap_fit_config
-
-    root = tmp_path_factory.mktemp("map")
-    text = lab_mocap_fit_config(root, run_dir=root / "run", objects=2, seed=2, fit="{calibration: {frames: 30}}")
-    text = text.replace("  icub: null\n", "  icub: {demonstrations: 4}\n")
-    text = text.replace(
-        "fit:", f"    - {{kind: icub_grasp, path: {root}/data/icub, subject: icub, rate_hz: 10}}\nfit:", 1
-    )
-    text += """decompose:
-  methods: []
-  temporal: {subject: icub, primitives: 3, clusters: 5}
-map:
-  hands: [icub, rbo3]
-  sequences: {trials: 1}
-"""
-    config = root / "map.yaml"
-    config.write_text(text)
-    result = CliRunner().invoke(app, ["run", str(config)])
-    assert result.exit_code == 0, result.output
-    return root, config, result.output
-
-
 def test_map_stage_end_to_end_on_the_built_hands(small_map_run):
     from graspflow.io.artifacts import read_table
 

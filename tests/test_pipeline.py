@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -80,7 +78,7 @@ def test_stage_selection_options(project, runner, monkeypatch):
     assert "ingest: up to date" in _run(runner, config, "--until", "ingest")
     for args, message in [
         (["--only", "fitt"], "--only fitt: unknown stage"),
-        (["--until", "simulate"], "--until simulate: the simulate stage is not built yet"),
+        (["--until", "report"], "--until report: the report stage is not built yet"),
     ]:
         result = runner.invoke(app, ["run", str(config), *args])
         assert result.exit_code == 2 and message in result.stderr
@@ -101,16 +99,3 @@ def test_inspect_prints_schema_rows_and_provenance(project, runner, monkeypatch)
     assert prov["stage"] == "ingest" and prov["seed"] == 0 and len(prov["config_sha256"]) == 64
     assert list(prov["inputs"]) == [str(root / "a.tsv")]
     assert prov["columns"]["hand_top_x"]["unit"] == "m"
-
-
-@pytest.mark.parametrize("stage", ["simulate"])
-def test_stages_not_built_yet_exit_2_with_a_clear_line(stage, tmp_path):
-    exe = __import__("pathlib").Path(sys.executable).parent / f"grasp-{stage}"
-    (tmp_path / "c.yaml").write_text("{}\n")
-    proc = subprocess.run([str(exe), str(tmp_path / "c.yaml")], capture_output=True, text=True)
-    assert proc.returncode == 2
-    line = proc.stderr.strip()
-    assert "\n" not in line and "Traceback" not in line
-    assert line.startswith(f"error: grasp-{stage}: the {stage} stage is not built yet in graspflow")
-    helped = subprocess.run([str(exe), "--help"], capture_output=True, text=True)
-    assert helped.returncode == 0 and "Not built yet" in helped.stdout

@@ -97,6 +97,7 @@ class RobotHand:
             local = data.xmat[body].reshape(3, 3).T @ (tip - data.xpos[body])
             mj_spec.body(spec.digits[digit].tip_body).add_site(name=f"graspflow_{digit}_tip", pos=local, size=[0.002])
         self.model = _compile(spec, mj_spec)
+        self.mj_spec = mj_spec  # with the tip sites: what a simulation scene attaches
         self.data = mujoco.MjData(self.model)
         self.site_ids = np.array([self.model.site(f"graspflow_{d}_tip").id for d in self.digits])
 

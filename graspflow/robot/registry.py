@@ -63,6 +63,9 @@ class HandSpec(_Strict):
     # has no equality constraint for them (a soft finger's segments); the model's own joint equalities
     # are read from the model
     couplings: dict[str, dict[str, float]] = Field(default_factory=dict)
+    # the actuators that kinematic enveloping closes (graspflow.sim.envelope), with the sign of a closing
+    # control change: the flexion servos, not spread, rotation or the wrist
+    envelope: dict[str, Literal[-1, 1]] = Field(default_factory=dict)
     # source ("human": gabiccini26 names, "icub9": the iCub's encoders) -> robot joint ->
     # {source joint: gain, offset: value}
     joint_map: dict[Literal["human", "icub9"], dict[str, dict[str, float]]] = Field(default_factory=dict)

@@ -11,6 +11,8 @@ digits:
   ring: {tip_body: rf_tip, base_joint: rfj1}
 # Joint j0 turns a finger about its own long axis when straight and spreads it once flexed (radial positive);
 # the thumb's thj0 swings it palmar (opposition), thj1 turns it, thj2 and thj3 flex it.
+# Enveloping closes the flexion servos (j1-j3 of the fingers, j2-j3 of the thumb).
+envelope: {ffa1: 1, ffa2: 1, ffa3: 1, mfa1: 1, mfa2: 1, mfa3: 1, rfa1: 1, rfa2: 1, rfa3: 1, tha2: 1, tha3: 1}
 joint_map:
   human:
     ffj0: {index_mcp_abd: 1.0}

@@ -12,6 +12,9 @@ digits:
   middle: {tip_body: middle_distal, base_joint: middle_proximal}
   ring: {tip_body: ring_distal, base_joint: ring_proximal}
   little: {tip_body: little_distal, base_joint: little_proximal}
+# Enveloping closes the seven flexion motors (spread and opposition keep the preshape's values).
+envelope: {thumb_proximal: 1, thumb_distal: 1, index_proximal: 1, index_distal: 1, middle_proximal: 1,
+           middle_distal: 1, pinky: 1}
 # The tables name the motors' leader joints; the coupled joints follow them (the model's equalities).
 joint_map:
   human:

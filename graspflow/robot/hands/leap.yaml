@@ -11,6 +11,9 @@ digits:
   ring: {tip_body: rf_ds, base_joint: rf_mcp}
 # The MCP flexes before it spreads (`*_rot`, ulnar positive); th_cmc swings the thumb palmar,
 # th_axl turns it, th_mcp and th_ipl flex it.
+# Enveloping closes the flexion servos (MCP, PIP, DIP of the fingers; the thumb's MCP and IP).
+envelope: {if_mcp_act: 1, if_pip_act: 1, if_dip_act: 1, mf_mcp_act: 1, mf_pip_act: 1, mf_dip_act: 1, rf_mcp_act: 1,
+           rf_pip_act: 1, rf_dip_act: 1, th_mcp_act: 1, th_ipl_act: 1}
 joint_map:
   human:
     if_mcp: {index_mcp_flex: 1.0}

@@ -16,6 +16,9 @@ digits:
 fixed_joints: [rh_WRJ1, rh_WRJ2]
 # J4 spreads the first and middle fingers ulnar when positive, the ring and little fingers radial;
 # WRJ2 deviates radially when positive (the human wrist_dev is ulnar positive).
+# Enveloping closes the flexion servos (J0 is the J1 + J2 tendon); the thumb's J2 and J1 flex it.
+envelope: {rh_A_THJ2: 1, rh_A_THJ1: 1, rh_A_FFJ3: 1, rh_A_FFJ0: 1, rh_A_MFJ3: 1, rh_A_MFJ0: 1, rh_A_RFJ3: 1,
+           rh_A_RFJ0: 1, rh_A_LFJ3: 1, rh_A_LFJ0: 1}
 joint_map:
   human:
     rh_WRJ1: {wrist_flex: 1.0}

@@ -1,0 +1,1 @@
+"""Grasp trials in MuJoCo: scenes, kinematic enveloping, pull-out tests and grades (seed 002)."""

@@ -1,0 +1,88 @@
+"""Kinematic enveloping (seed 002 section II-C, Algorithm 1): the fingers close until they stall.
+
+Every command period each enveloping actuator's target rises by ``c`` (2.5 degrees); a joint is
+stationary once its encoder (the actuator's length: a joint angle, or a tendon's summed angles) moved
+less than ``x_f`` (10 degrees) over the last ``t_f / T`` commands (seed 002: t_f = 10 s at T = 1.6 s,
+so 7 commands). The grasp succeeds when at least P = ceil(6/9 x n) of the n enveloping joints are
+stationary (seed 002: 6 of the iCub's 9). A target that reaches its limit stops rising; when all have,
+enveloping ends. Torques stay within each actuator's forcerange, so a stalled finger squeezes with a
+bounded force however far its target runs ahead.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EnvelopeSettings:
+    increment_deg: float = 2.5  # c
+    period_s: float = 0.04  # T: one command every period (seed 002's 1.6 s is the real iCub's)
+    horizon_commands: int = 7  # t_f / T = 10 / 1.6, rounded up
+    threshold_deg: float = 10.0  # x_f
+    stationary_share: float = 6 / 9  # P >= ceil(share x n): seed 002's 6 of 9 joints
+    max_commands: int = 200
+
+
+@dataclass(frozen=True)
+class EnvelopeResult:
+    success: bool
+    stationary: int  # P when enveloping ended
+    needed: int
+    commands: int
+    seconds: float
+    ended_by: str  # "stationary", "limits" or "commands"
+    stationary_actuators: tuple[int, ...]
+
+
+def envelope(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    actuators: np.ndarray,
+    signs: np.ndarray,
+    settings: EnvelopeSettings = EnvelopeSettings(),
+) -> EnvelopeResult:
+    """Algorithm 1 on ``actuators`` (position servos; ``signs`` +1 where a rising control closes the
+    hand) from the current state, which ``data`` keeps."""
+    actuators, signs = np.asarray(actuators, dtype=int), np.asarray(signs, dtype=float)
+    needed = max(1, math.ceil(settings.stationary_share * len(actuators) - 1e-9))
+    step = np.deg2rad(settings.increment_deg)
+    low, high = model.actuator_ctrlrange[actuators, 0], model.actuator_ctrlrange[actuators, 1]
+    limited = model.actuator_ctrllimited[actuators].astype(bool)
+    steps_per_command = max(1, round(settings.period_s / model.opt.timestep))
+    history = [data.actuator_length[actuators].copy()]
+    target = data.ctrl[actuators].copy()
+    moving = np.ones(len(actuators), dtype=bool)
+    stationary = np.zeros(len(actuators), dtype=bool)
+    ended_by, command = "commands", 0
+    for command in range(1, settings.max_commands + 1):  # noqa: B007 (the count is reported)
+        target[moving] += signs[moving] * step
+        at_limit = limited & ((target >= high) | (target <= low))
+        target = np.where(limited, np.clip(target, low, high), target)
+        moving &= ~at_limit
+        data.ctrl[actuators] = target
+        for _ in range(steps_per_command):
+            mujoco.mj_step(model, data)
+        history.append(data.actuator_length[actuators].copy())
+        if len(history) > settings.horizon_commands:
+            moved = np.abs(history[-1] - history[-1 - settings.horizon_commands])
+            stationary = moved < np.deg2rad(settings.threshold_deg)
+            if stationary.sum() >= needed:
+                ended_by = "stationary"
+                break
+        if not moving.any():
+            ended_by = "limits"
+            break
+    return EnvelopeResult(
+        ended_by == "stationary",
+        int(stationary.sum()),
+        needed,
+        command,
+        command * steps_per_command * model.opt.timestep,
+        ended_by,
+        tuple(int(a) for a in actuators[stationary]),
+    )

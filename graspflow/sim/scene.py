@@ -1,0 +1,163 @@
+"""A grasp trial's scene, built with MjSpec: a table, one primitive object, and a robot hand on a free
+joint welded to a mocap target.
+
+A hand moved as a mocap body has no velocity, so friction would never carry the object; on a free
+joint welded to the target (weld solref about two timesteps: a softer weld lets the hand sag and drift)
+it moves through the physics, and its bodies are gravity-compensated so that the weld holds only the
+grip's reactions. Hand model files are read, never edited: the scene attaches a copy of the hand's spec.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from graspflow.robot.hand import RobotHand
+from graspflow.sim.physics import ContactSettings, apply_settings, object_contacts
+
+HAND_PREFIX = "hand/"
+TABLE_TOP_Z = 0.0
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A primitive object: MuJoCo geom type and size (half sizes; cylinder: radius, half height)."""
+
+    name: str
+    shape: str  # box, cylinder, sphere, capsule, ellipsoid
+    size: tuple[float, ...]
+    mass: float  # kg
+    friction: float
+
+    def half_height(self) -> float:
+        if self.shape in ("sphere",):
+            return self.size[0]
+        if self.shape == "capsule":
+            return self.size[1] + self.size[0]
+        return self.size[2] if self.shape in ("box", "ellipsoid") else self.size[1]
+
+
+@dataclass(frozen=True)
+class Scene:
+    model: mujoco.MjModel
+    object_body: int
+    hand_base: int
+    target: int  # the mocap body
+    hand_qpos: np.ndarray  # qpos address of each hand hinge, in RobotHand.joints order
+    hand_actuators: np.ndarray  # actuator id of each of RobotHand.actuators
+    base_pose: tuple[np.ndarray, np.ndarray]  # the hand base's world position and quaternion
+    palm_normal: np.ndarray  # world: out of the palm, towards the object (palmar)
+
+
+def _quat(rotation: np.ndarray) -> np.ndarray:
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.asarray(rotation, dtype=float).ravel())
+    return quat
+
+
+def _weld(spec: mujoco.MjSpec, first: str, second: str, settings: ContactSettings, **extra) -> None:
+    """Weld two bodies, stiff: the constraint settles in about two timesteps."""
+    spec.add_equality(
+        name=f"{first}_weld",
+        type=mujoco.mjtEq.mjEQ_WELD,
+        objtype=mujoco.mjtObj.mjOBJ_BODY,
+        name1=first,
+        name2=second,
+        solref=[2 * settings.timestep, 1.0],
+        **extra,
+    )
+
+
+def hand_base_pose(hand: RobotHand, palm_rotation: np.ndarray, palm_origin: np.ndarray):
+    """World pose of the hand model's frame that puts its (human) palm frame at ``palm_rotation`` and
+    ``palm_origin``: R_base A = R_palm and p_base + R_base o = p_palm, with A and o its alignment."""
+    alignment = hand.alignment
+    rotation = palm_rotation @ alignment.rotation.T
+    return palm_origin - rotation @ alignment.origin, rotation
+
+
+def build_scene(
+    hand: RobotHand | None,
+    obj: ObjectSpec,
+    palm_rotation: np.ndarray,
+    palm_origin: np.ndarray,
+    settings: ContactSettings | None = None,
+    weld_object: bool = False,
+) -> Scene:
+    """The scene with the hand's palm frame at the given world pose (``hand`` None: the table and the
+    object alone); ``weld_object`` fixes the object to the hand base (a grip that cannot slip)."""
+    settings = settings or ContactSettings()
+    spec = mujoco.MjSpec()
+    spec.modelname = f"grasp_{obj.name}"
+    apply_settings(spec, settings)
+    spec.worldbody.add_geom(
+        name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.4, 0.4, 0.02], pos=[0.0, 0.0, TABLE_TOP_Z - 0.02]
+    )
+    spec.worldbody.add_light(pos=[0.0, 0.0, 1.5], dir=[0.0, 0.0, -1.0])
+    body = spec.worldbody.add_body(name="object", pos=[0.0, 0.0, TABLE_TOP_Z + obj.half_height()])
+    body.add_freejoint()
+    geom = body.add_geom(
+        name="object_geom",
+        type=getattr(mujoco.mjtGeom, f"mjGEOM_{obj.shape.upper()}"),
+        size=list(obj.size) + [0.0] * (3 - len(obj.size)),
+        mass=obj.mass,
+        rgba=[0.85, 0.55, 0.2, 1.0],
+    )
+    object_contacts(geom, obj.friction, settings)
+    position, rotation = (np.zeros(3), np.eye(3)) if hand is None else hand_base_pose(hand, palm_rotation, palm_origin)
+    if hand is not None:
+        target = spec.worldbody.add_body(name="hand_target", pos=list(position), quat=list(_quat(rotation)))
+        target.mocap = True
+        base = spec.worldbody.add_body(name="hand_base", pos=list(position), quat=list(_quat(rotation)))
+        base.add_freejoint()
+        base.mass, base.inertia, base.explicitinertial = 0.5, [1e-3, 1e-3, 1e-3], True
+        child = hand.mj_spec.copy()
+        apply_settings(child, settings)  # the scene's solver options, not the hand file's
+        spec.attach(child, prefix=HAND_PREFIX, frame=base.add_frame())
+        _weld(spec, "hand_base", "hand_target", settings)
+        for part in spec.bodies:
+            if part.name == "hand_base" or part.name.startswith(HAND_PREFIX):
+                part.gravcomp = 1.0
+        if weld_object:  # the hand base's pose in the object's frame, as built (relpose of body2 in body1)
+            relative = list(position - np.array(body.pos)) + list(_quat(rotation))
+            _weld(
+                spec,
+                "object",
+                "hand_base",
+                settings,
+                data=[0.0, 0.0, 0.0, *relative, 1.0, 0.0],
+                solimp=[0.9999, 0.9999, 0.001, 0.5, 2.0],  # as rigid as the solver allows
+            )
+    model = spec.compile()
+    if hand is None:
+        none = np.zeros(0, int)
+        normal = -np.asarray(palm_rotation)[:, 2]
+        return Scene(model, model.body("object").id, -1, -1, none, none, (position, _quat(rotation)), normal)
+    qpos = np.array([model.joint(HAND_PREFIX + j).qposadr[0] for j in hand.joints])
+    actuators = np.array([model.actuator(HAND_PREFIX + a).id for a in hand.actuators])
+    return Scene(
+        model,
+        model.body("object").id,
+        model.body("hand_base").id,
+        model.body("hand_target").mocapid[0],
+        qpos,
+        actuators,
+        (position, _quat(rotation)),
+        -np.asarray(palm_rotation)[:, 2],
+    )
+
+
+# The human palm frame of a side approach: palmar (-z) towards +x, the fingers along +y, the thumb down.
+SIDE_APPROACH = np.column_stack([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
+PALM_CENTRE = np.array([0.07, 0.0, -0.015])  # where an object sits in a power grasp, human palm frame (m)
+
+
+def side_approach(hand: RobotHand, obj: ObjectSpec, clearance_m: float = 0.015) -> tuple[np.ndarray, np.ndarray]:
+    """The palm frame (rotation, origin) that faces the object from its side at mid-height, the object's
+    axis across the palm at the palm's centre (scaled to the hand) and ``clearance_m`` from its skin."""
+    half_width = obj.size[0]  # along the approach (x): a box's half size, a cylinder's or sphere's radius
+    centre = np.array([0.0, 0.0, TABLE_TOP_Z + obj.half_height()])
+    palm_point = PALM_CENTRE * hand.scale - np.array([0.0, 0.0, half_width + clearance_m])
+    return SIDE_APPROACH, centre - SIDE_APPROACH @ palm_point

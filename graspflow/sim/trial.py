@@ -1,0 +1,152 @@
+"""One grasp trial: preshape, lift, and pull-out tests in six directions, graded (seed 002 III)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from graspflow.robot.hand import RobotHand
+from graspflow.sim.envelope import EnvelopeResult, EnvelopeSettings, envelope
+from graspflow.sim.grade import grade
+from graspflow.sim.pull import DIRECTIONS, PullResult, PullSettings, pull
+from graspflow.sim.quality import q1
+from graspflow.sim.scene import Scene
+
+
+@dataclass(frozen=True)
+class TrialSettings:
+    approach_m: float = 0.0  # the hand preshapes this far back from the grasp pose, then moves in
+    approach_s: float = 0.5
+    preshape_s: float = 0.6  # the controls move from the open hand to the preshape over this time
+    settle_s: float = 0.3
+    lift_m: float = 0.10
+    lift_s: float = 1.0
+    hold_s: float = 0.3
+    lifted_min_m: float = 0.05  # the object rose at least this much with the hand: lifted
+    force_scale: float = 1.0  # the grade bands' scale for this hand
+    pull: PullSettings = field(default_factory=PullSettings)
+    envelope: EnvelopeSettings | None = field(default_factory=EnvelopeSettings)  # None: preshape only
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    lifted: bool
+    rise_m: float
+    pulls: tuple[PullResult, ...]
+    weakest_n: float
+    grade: int
+    contacts: int  # hand-object contacts once lifted
+    penetration_m: float  # deepest hand-object overlap once lifted
+    enveloping: EnvelopeResult | None
+    q1: float  # Ferrari-Canny, of the hand-object contacts when the fingers have closed
+
+
+def _steps(model: mujoco.MjModel, seconds: float) -> int:
+    return max(1, round(seconds / model.opt.timestep))
+
+
+def _hand_object_contacts(scene: Scene, data: mujoco.MjData) -> tuple[int, float]:
+    model = scene.model
+    count, deepest = 0, 0.0
+    for k in range(data.ncon):
+        contact = data.contact[k]
+        bodies = {int(model.geom_bodyid[contact.geom1]), int(model.geom_bodyid[contact.geom2])}
+        if scene.object_body in bodies and bodies != {scene.object_body, 0}:
+            count += 1
+            deepest = max(deepest, -float(contact.dist))
+    return count, deepest
+
+
+def contact_quality(scene: Scene, data: mujoco.MjData, mu: float) -> float:
+    """Q1 of the hand's contacts on the object in ``data`` (normals into the object)."""
+    model = scene.model
+    points, normals = [], []
+    for k in range(data.ncon):
+        contact = data.contact[k]
+        first, second = int(model.geom_bodyid[contact.geom1]), int(model.geom_bodyid[contact.geom2])
+        if scene.object_body not in (first, second) or 0 in (first, second):
+            continue  # not the object, or the object on the table
+        normal = np.array(contact.frame[:3])  # from geom1 towards geom2
+        points.append(np.array(contact.pos))
+        normals.append(normal if second == scene.object_body else -normal)
+    centre = data.xipos[scene.object_body]
+    frame = data.xmat[scene.object_body].reshape(3, 3)
+    return q1(np.array(points).reshape(-1, 3), np.array(normals).reshape(-1, 3), mu, centre, frame=frame)
+
+
+def run_trial(
+    scene: Scene, hand: RobotHand | None, preshape: np.ndarray | None, settings: TrialSettings
+) -> TrialResult:
+    """The trial from the hand's rest posture, ``approach_m`` back from the grasp pose (seed 002: within
+    5 cm of the grasping point): the controls ramp to ``preshape``'s, the hand moves in, envelops, rises
+    ``lift_m``, and from the lifted state each direction's pull starts afresh."""
+    model = scene.model
+    data = mujoco.MjData(model)
+    open_ctrl = np.zeros(0)
+    grasp_position = np.zeros(3)
+    if hand is not None:
+        data.qpos[scene.hand_qpos] = hand.rest
+        open_ctrl = hand.ctrl(hand.rest)
+        data.ctrl[scene.hand_actuators] = open_ctrl
+        grasp_position = data.mocap_pos[scene.target].copy()
+        back = grasp_position - settings.approach_m * scene.palm_normal
+        address = model.jnt_qposadr[model.body_jntadr[scene.hand_base]]
+        data.qpos[address : address + 3] = back
+        data.mocap_pos[scene.target] = back
+    mujoco.mj_forward(model, data)
+    start_z = float(data.xpos[scene.object_body][2])
+    if hand is not None and preshape is not None:
+        closed = hand.ctrl(preshape)
+        n = _steps(model, settings.preshape_s)
+        for k in range(1, n + 1):
+            data.ctrl[scene.hand_actuators] = open_ctrl + (closed - open_ctrl) * k / n
+            mujoco.mj_step(model, data)
+    if hand is not None:
+        back = data.mocap_pos[scene.target].copy()
+        n = _steps(model, settings.approach_s)
+        for k in range(1, n + 1):
+            data.mocap_pos[scene.target] = back + (grasp_position - back) * k / n
+            mujoco.mj_step(model, data)
+    for _ in range(_steps(model, settings.settle_s)):
+        mujoco.mj_step(model, data)
+    enveloping = None
+    if hand is not None and settings.envelope is not None and hand.spec.envelope:
+        names = list(hand.spec.envelope)
+        actuators = scene.hand_actuators[[hand.actuators.index(a) for a in names]]
+        signs = np.array([hand.spec.envelope[a] for a in names], dtype=float)
+        enveloping = envelope(model, data, actuators, signs, settings.envelope)
+    mu = float(model.geom_friction[model.body_geomadr[scene.object_body], 0])
+    quality = contact_quality(scene, data, mu) if hand is not None else 0.0
+    if hand is not None:
+        base = data.mocap_pos[scene.target].copy()
+        n = _steps(model, settings.lift_s)
+        for k in range(1, n + 1):
+            data.mocap_pos[scene.target] = base + np.array([0.0, 0.0, settings.lift_m * k / n])
+            mujoco.mj_step(model, data)
+    for _ in range(_steps(model, settings.hold_s)):
+        mujoco.mj_step(model, data)
+    rise = float(data.xpos[scene.object_body][2]) - start_z
+    lifted = hand is not None and rise >= settings.lifted_min_m
+    contacts, penetration = _hand_object_contacts(scene, data) if hand is not None else (0, 0.0)
+    pulls: list[PullResult] = []
+    if lifted:
+        lifted_state = mujoco.MjData(model)
+        mujoco.mj_copyData(lifted_state, model, data)
+        for direction in DIRECTIONS:
+            trial = mujoco.MjData(model)
+            mujoco.mj_copyData(trial, model, lifted_state)
+            pulls.append(pull(model, trial, scene.object_body, direction, scene.hand_base, settings.pull))
+    weakest = min((p.slip_force_n for p in pulls), default=0.0)
+    return TrialResult(
+        lifted,
+        rise,
+        tuple(pulls),
+        weakest,
+        grade(lifted, weakest, settings.force_scale),
+        contacts,
+        penetration,
+        enveloping,
+        quality,
+    )

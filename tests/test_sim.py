@@ -1,0 +1,265 @@
+"""Grasp trials in MuJoCo: contact settings, pull-out tests, grades, kinematic enveloping."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from graspflow.robot.hand import load_hand
+from graspflow.sim.envelope import EnvelopeSettings, envelope
+from graspflow.sim.grade import GRADE_BANDS_N, TABLE_II_MEDIANS_N, grade
+from graspflow.sim.physics import apply_settings, object_contacts
+from graspflow.sim.pull import PullSettings, pull
+from graspflow.sim.scene import ObjectSpec, build_scene, side_approach
+from graspflow.sim.trial import TrialSettings, run_trial
+
+CUBOID = ObjectSpec("cuboid", "box", (0.025, 0.025, 0.05), 0.1, 0.8)
+
+
+def _pads(squeeze_n: float, mu: float):
+    """Two pads on slide joints pressing a free box with ``squeeze_n`` each, gravity off."""
+    spec = mujoco.MjSpec()
+    apply_settings(spec)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    box = spec.worldbody.add_body(name="object")
+    box.add_freejoint()
+    object_contacts(box.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.1), mu)
+    for side in (-1, 1):
+        pad = spec.worldbody.add_body(name=f"pad{side}", pos=[side * 0.03, 0.0, 0.0])
+        pad.add_joint(name=f"slide{side}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0], damping=5.0)
+        pad.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.01, 0.03, 0.03], mass=0.2)
+        push = spec.add_actuator(name=f"push{side}", trntype=mujoco.mjtTrn.mjTRN_JOINT, target=f"slide{side}")
+        push.set_to_motor()
+        push.gear[0] = -side  # towards the box
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.ctrl[:] = squeeze_n
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    return model, data
+
+
+@pytest.mark.parametrize("squeeze_n", [5.0, 20.0])
+@pytest.mark.parametrize("mu", [0.3, 1.2])
+def test_a_pinch_slips_at_two_mu_n(squeeze_n, mu):
+    """Coulomb: two contacts pressing with N hold up to 2 mu N (within 10 %)."""
+    model, data = _pads(squeeze_n, mu)
+    result = pull(model, data, model.body("object").id, "+z", None, PullSettings(max_force_n=100.0))
+    assert result.slipped
+    assert result.onset_force_n / (2 * mu * squeeze_n) == pytest.approx(1.0, abs=0.10)
+    assert result.slip_force_n >= result.onset_force_n
+
+
+def test_more_friction_never_lowers_the_slip_force():
+    forces = [pull(*_pads(10.0, mu)[:2], 1, "+z").onset_force_n for mu in (0.3, 0.6, 0.9, 1.2)]
+    assert forces == sorted(forces)
+
+
+def test_grade_bands_are_the_geometric_midpoints_of_table_ii():
+    medians = TABLE_II_MEDIANS_N
+    assert GRADE_BANDS_N == pytest.approx([math.sqrt(a * b) for a, b in itertools.pairwise(medians)])
+    assert GRADE_BANDS_N == pytest.approx([8.8, 28.6, 69.0], abs=0.06)
+    assert [grade(True, f) for f in medians] == [1, 2, 3, 4]
+    assert grade(False, 100.0) == 0 and grade(True, 20.0, force_scale=3.0) == 1
+
+
+@pytest.fixture(scope="module")
+def icub():
+    return load_hand("icub")
+
+
+def test_without_a_hand_nothing_is_lifted(icub):
+    scene = build_scene(None, CUBOID, np.eye(3), np.zeros(3))
+    result = run_trial(scene, None, None, TrialSettings())
+    assert not result.lifted and result.grade == 0 and result.pulls == ()
+
+
+def test_an_object_welded_to_the_palm_holds_the_ramp_maximum(icub):
+    rotation, origin = side_approach(icub, CUBOID, clearance_m=0.2)  # far from the object: no contact
+    scene = build_scene(icub, CUBOID, rotation, origin, weld_object=True)
+    result = run_trial(scene, icub, icub.rest, TrialSettings(envelope=None))
+    assert result.lifted and result.rise_m == pytest.approx(0.10, abs=0.005)
+    assert [p.slip_force_n for p in result.pulls] == [100.0] * 6 and not any(p.slipped for p in result.pulls)
+    assert result.grade == 4
+
+
+def test_the_welded_hand_holds_its_pose_under_gravity(icub):
+    rotation, origin = side_approach(icub, CUBOID, clearance_m=0.2)
+    scene = build_scene(icub, CUBOID, rotation, origin)
+    data = mujoco.MjData(scene.model)
+    data.qpos[scene.hand_qpos] = icub.mid
+    data.ctrl[scene.hand_actuators] = icub.ctrl(icub.mid)
+    mujoco.mj_forward(scene.model, data)
+    start = data.xpos[scene.hand_base].copy()
+    for _ in range(500):
+        mujoco.mj_step(scene.model, data)
+    assert np.linalg.norm(data.xpos[scene.hand_base] - start) < 1e-4
+
+
+def _one_joint(wall_deg):
+    """A link on a servoed hinge (0-120 deg); optionally a post that stops it at ``wall_deg``."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    link = spec.worldbody.add_body(name="link")
+    link.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1], range=[0, np.deg2rad(120)])
+    link.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0.01, 0, 0, 0.1, 0, 0], size=[0.01, 0, 0], mass=0.05)
+    if wall_deg is not None:  # the post's edge meets the link's side at wall_deg
+        angle = np.deg2rad(wall_deg) + np.arcsin(0.02 / 0.08)
+        spec.worldbody.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[0.01, 0.02, 0],
+            pos=[0.08 * np.cos(angle), 0.08 * np.sin(angle), 0],
+        )
+    servo = spec.add_actuator(name="servo", trntype=mujoco.mjtTrn.mjTRN_JOINT, target="hinge")
+    servo.set_to_position(kp=2.0)
+    servo.ctrlrange, servo.ctrllimited = [0.0, np.deg2rad(120)], mujoco.mjtLimited.mjLIMITED_TRUE
+    servo.forcerange, servo.forcelimited = [-0.5, 0.5], mujoco.mjtLimited.mjLIMITED_TRUE
+    model = spec.compile()
+    return model, mujoco.MjData(model)
+
+
+def test_enveloping_stalls_within_one_increment_of_a_block():
+    model, data = _one_joint(40.0)
+    result = envelope(model, data, np.array([0]), np.array([1.0]))
+    assert result.success and result.ended_by == "stationary" and result.stationary == result.needed == 1
+    assert abs(np.rad2deg(data.qpos[0]) - 40.0) < EnvelopeSettings().increment_deg
+
+
+def test_enveloping_ends_at_the_limits_when_nothing_blocks():
+    model, data = _one_joint(None)
+    result = envelope(model, data, np.array([0]), np.array([1.0]))
+    assert not result.success and result.ended_by == "limits"
+    assert np.rad2deg(data.qpos[0]) == pytest.approx(120.0, abs=1.0)  # at the (soft) limit
+
+
+def test_seed_002_needs_six_of_nine_joints():
+    assert math.ceil(EnvelopeSettings().stationary_share * 9 - 1e-9) == 6
+
+
+def test_the_allegro_envelops_and_lifts_the_cuboid(menagerie_root):
+    """A side approach with the hand open, then Algorithm 1: the cuboid (0.1 kg, mu 0.8) is lifted."""
+    allegro = load_hand("allegro", menagerie_root=menagerie_root)
+    rotation, origin = side_approach(allegro, CUBOID)
+    result = run_trial(build_scene(allegro, CUBOID, rotation, origin), allegro, allegro.rest, TrialSettings())
+    assert result.enveloping.success and result.enveloping.stationary >= result.enveloping.needed
+    assert result.lifted and result.grade >= 2 and result.contacts >= 3
+    assert 5.0 < result.weakest_n < 100.0 and result.q1 > 0
+
+
+def test_q1_of_the_unit_wrenches_is_one_over_root_six():
+    from graspflow.sim.quality import hull_margin
+
+    assert hull_margin(np.vstack([np.eye(6), -np.eye(6)])) == pytest.approx(1 / math.sqrt(6), abs=1e-12)
+
+
+def _origin_strictly_inside(wrenches: np.ndarray) -> bool:
+    """linprog: the largest t with sum(l) = 1, l >= t and sum(l_i w_i) = 0 is positive only when the
+    origin is a strictly positive combination of all the wrenches (inside the hull, full-dimensional)."""
+    from scipy.optimize import linprog
+
+    n = len(wrenches)
+    cost = np.r_[np.zeros(n), -1.0]
+    equality = np.vstack([np.c_[wrenches.T, np.zeros(6)], np.r_[np.ones(n), 0.0]])
+    upper = np.c_[-np.eye(n), np.ones(n)]
+    result = linprog(
+        cost,
+        A_ub=upper,
+        b_ub=np.zeros(n),
+        A_eq=equality,
+        b_eq=np.r_[np.zeros(6), 1.0],
+        bounds=[(0, None)] * n + [(None, None)],
+    )
+    # a positive combination that also spans the space: rank 6
+    return result.status == 0 and -result.fun > 1e-9 and np.linalg.matrix_rank(wrenches, tol=1e-9) == 6
+
+
+def test_q1_is_positive_exactly_when_the_origin_is_inside_the_wrench_hull():
+    from graspflow.sim.quality import contact_wrenches, q1
+
+    rng = np.random.default_rng(5)
+    agree = {True: 0, False: 0}
+    for _ in range(60):
+        n = int(rng.integers(2, 6))
+        directions = rng.normal(size=(n, 3))
+        points = directions / np.linalg.norm(directions, axis=1, keepdims=True) * 0.03
+        normals = -points / 0.03 + rng.normal(0, 0.6, (n, 3))  # roughly inward, some far off
+        mu = float(rng.uniform(0.2, 1.0))
+        quality = q1(points, normals, mu, np.zeros(3))
+        inside = _origin_strictly_inside(contact_wrenches(points, normals, mu, np.zeros(3)))
+        assert (quality > 1e-9) == inside
+        agree[inside] += 1
+    assert agree[True] >= 5 and agree[False] >= 5  # both cases were met
+
+
+def test_q1_is_unchanged_when_object_and_contacts_move_rigidly():
+    from scipy.spatial.transform import Rotation
+
+    from graspflow.sim.quality import q1
+
+    points = np.vstack([np.eye(3), -np.eye(3)]) * 0.03  # the face centres of a cube
+    normals = -points / np.linalg.norm(points, axis=1, keepdims=True)
+    before = q1(points, normals, 0.6, np.zeros(3))
+    rotation, shift = Rotation.random(random_state=2).as_matrix(), np.array([0.3, -0.1, 0.5])
+    after = q1(points @ rotation.T + shift, normals @ rotation.T, 0.6, shift, frame=rotation)
+    assert before > 0 and after == pytest.approx(before, rel=1e-9)
+
+
+def _simulate_config(small_map_run, section: str, name: str):
+    root, config, _ = small_map_run
+    path = root / name
+    path.write_text(config.read_text() + section)
+    return root, path
+
+
+def test_simulate_stage_grades_every_hand_object_and_mode(small_map_run):
+    from typer.testing import CliRunner
+
+    from graspflow.io.artifacts import read_table
+    from stages.main import app
+
+    section = "simulate:\n  hands: [icub, rbo3]\n  objects: [cuboid, cylinder]\n  policy_k: [2]\n"
+    root, config = _simulate_config(small_map_run, section, "simulate.yaml")
+    result = CliRunner().invoke(app, ["run", str(config)])
+    assert result.exit_code == 0, result.output
+    grasps = read_table(root / "run" / "simulate" / "grasps.parquet")
+    assert len(grasps) == 2 * 2 * 2
+    assert set(zip(grasps["mode"], grasps["k"], strict=True)) == {("policy", 2), ("enveloping", 0)}
+    assert grasps.grade.between(0, 4).all() and (grasps.grade[~grasps.lifted] == 0).all()
+    lifted = grasps[grasps.lifted]
+    assert (lifted.weakest_slip_n > 0).all() and (
+        lifted[[c for c in grasps if c.startswith("slip_")]].notna()
+    ).all().all()
+    icub = grasps[grasps.hand == "icub"]
+    assert icub.enveloping_success.notna().all()  # the iCub's flexion motors envelop; the RBO's pressures do not
+    assert (root / "run" / "simulate" / "figures" / "table_i.png").is_file()
+    again = CliRunner().invoke(app, ["run", str(config)])
+    assert "simulate: up to date" in again.output
+
+
+@pytest.mark.parametrize(
+    ("section", "message"),
+    [
+        ("simulate:\n  hands: [icub]\n  objects: [anvil]\n", "unknown object 'anvil'"),
+        ("simulate:\n  hands: [icub]\n  friction: 3.0\n", "friction 3.0 is outside (0, 2]"),
+        (
+            "simulate:\n  hands: [icub]\n  objects: [brick]\n"
+            "  custom: {brick: {shape: box, size: [0.02, 0.02, -0.01], mass: 0.1}}\n",
+            "sizes and mass must be positive",
+        ),
+    ],
+)
+def test_simulate_rejects_bad_objects_in_one_line(small_map_run, section, message):
+    from typer.testing import CliRunner
+
+    from stages.main import app
+
+    root, config = _simulate_config(small_map_run, section, "bad_simulate.yaml")
+    before = sorted(p.name for p in root.joinpath("run").iterdir())
+    result = CliRunner().invoke(app, ["run", str(config)])
+    assert result.exit_code == 2 and message in result.output and "Traceback" not in result.output
+    assert sorted(p.name for p in root.joinpath("run").iterdir()) == before
