@@ -290,3 +290,18 @@ def test_keypoint_palm_frame_recovers_the_model_tips(side):
             row |= dict(zip((f"{name}_x", f"{name}_y", f"{name}_z"), place(point), strict=True))
         rows.append(row)
     np.testing.assert_allclose(keypoint_palm_tips(pd.DataFrame(rows)), tips, atol=1e-9)
+
+
+def test_a_missing_hand_model_stops_only_the_stages_that_need_it(small_map_run, tmp_path):
+    from typer.testing import CliRunner
+
+    from stages.main import app
+
+    root, config, _ = small_map_run
+    text = config.read_text().replace("  hands: [icub, rbo3]\n", f"  hands: [shadow]\n  menagerie_root: {tmp_path}\n")
+    bad = root / "no_models.yaml"
+    bad.write_text(text)
+    upstream = CliRunner().invoke(app, ["run", str(bad), "--until", "decompose"])
+    assert upstream.exit_code == 0 and "decompose: up to date" in upstream.output
+    whole = CliRunner().invoke(app, ["run", str(bad)])
+    assert whole.exit_code == 2 and "MENAGERIE_ROOT" in whole.output and "Traceback" not in whole.output

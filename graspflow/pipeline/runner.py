@@ -119,7 +119,8 @@ class Pipeline:
                 if upstream is not None and upstream not in wanted and upstream in self.configured(config):
                     wanted.add(upstream)
                     stack.append(upstream)
-        return [n for n in self.order(config) if n in wanted]
+        # ordered among themselves only: a stage downstream of ``name`` is never asked for its inputs
+        return self.order(config, [n for n in self.configured(config) if n in wanted])
 
     def check_inputs(self, config, plan: Sequence[str]) -> None:
         """Raise one line for the first required input that neither exists nor comes from an earlier stage."""
