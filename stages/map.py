@@ -3,7 +3,6 @@ postures (Shadow, Allegro, LEAP from MuJoCo Menagerie; the iCub and an RBO Hand 
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 
 from graspflow.errors import InputError
@@ -11,7 +10,7 @@ from graspflow.io.artifacts import Table
 from graspflow.map.config import MapConfig
 from graspflow.map.figures import FIGURES
 from graspflow.map.keypoints import keypoint_grasps, map_keypoint_postures
-from graspflow.map.policies import map_policies, policy_rebuild_error
+from graspflow.map.policies import policy_tables
 from graspflow.map.renders import render_grasps
 from graspflow.map.run import (
     MAP_TABLES,
@@ -126,17 +125,16 @@ def run(ctx: StageContext) -> StageResult:
     if cfg.sequences.trials:
         tables["robot_sequences"] = Table(map_sequences(angles, postures, joints, humans, retargeters, cfg))
     if cfg.policies is not None and all(ctx.has("decompose", t) for t in POLICY_TABLES):
-        primitives, milestones, policy = (ctx.read("decompose", t) for t in POLICY_TABLES)
-        icub = next((r.hand for r in retargeters.values() if r.hand.spec.model.builder == "icub"), None)
-        icub = icub or load_hand("icub")
-        times = np.sort(policy["t"].unique())
-        tables["robot_policies"] = Table(
-            map_policies(primitives, milestones, times, icub, retargeters, cfg.methods, tuple(cfg.policies.primitives))
+        icub = retargeters["icub"].hand if "icub" in retargeters else load_hand("icub")  # the policy's own hand
+        policies, note = policy_tables(
+            *(ctx.read("decompose", t) for t in POLICY_TABLES),
+            icub,
+            retargeters,
+            cfg.methods,
+            tuple(cfg.policies.primitives),
         )
-        notes.append(
-            "policies: each object's policy rebuilt from all its primitives and milestones differs from "
-            f"temporal_policy by at most {policy_rebuild_error(primitives, milestones, policy):.1e} rad"
-        )
+        tables["robot_policies"] = Table(policies)
+        notes.append(note)
     summary = [
         f"{len(postures)} final postures of {len(subjects)} subject(s) onto {', '.join(cfg.hands)} "
         f"by {', '.join(cfg.methods)}",
@@ -155,7 +153,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="map",
-    code_version="4",
+    code_version="5",
     section=MapConfig,
     reads=reads,
     writes=Outputs(tables=MAP_TABLES, files=(RENDERED,)),

@@ -33,8 +33,7 @@ def run(ctx: StageContext) -> StageResult:
     root = _menagerie_root(ctx.config)
     hands = {name: load_hand(name, path=cfg.models.get(name), menagerie_root=root) for name in cfg.hands}
     policies = ctx.read("map", "robot_policies") if "policy" in cfg.modes else None
-    n = len(hands) * len(cfg.objects) * (len(cfg.policy_k) * ("policy" in cfg.modes) + ("enveloping" in cfg.modes))
-    grasps = grasp_grid(hands, cfg, policies, ctx.progress("grasp trials", n))
+    grasps = grasp_grid(hands, cfg, policies, ctx.progress)
     summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects"]
     for hand, frame in grasps.groupby("hand", sort=False):
         summary.append(

@@ -137,16 +137,13 @@ def test_enveloping_ends_at_the_limits_when_nothing_blocks():
     assert np.rad2deg(data.qpos[0]) == pytest.approx(120.0, abs=1.0)  # at the (soft) limit
 
 
-def test_seed_002_needs_six_of_nine_joints():
-    assert math.ceil(EnvelopeSettings().stationary_share * 9 - 1e-9) == 6
-
-
 def test_the_allegro_envelops_and_lifts_the_cuboid(menagerie_root):
     """A side approach with the hand open, then Algorithm 1: the cuboid (0.1 kg, mu 0.8) is lifted."""
     allegro = load_hand("allegro", menagerie_root=menagerie_root)
     rotation, origin = side_approach(allegro, CUBOID)
     result = run_trial(build_scene(allegro, CUBOID, rotation, origin), allegro, allegro.rest, TrialSettings())
     assert result.enveloping.success and result.enveloping.stationary >= result.enveloping.needed
+    assert result.enveloping.needed == 8  # P >= ceil(6/9 x 11 flexion servos), seed 002's 6 of 9
     assert result.lifted and result.grade >= 2 and result.contacts >= 3
     assert 5.0 < result.weakest_n < 100.0 and result.q1 > 0
 

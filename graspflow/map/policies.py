@@ -3,9 +3,9 @@
 A policy with k primitives is ``J(t) = U_k S_k v_k(t)^T`` (seed 002 Eq. 1 with the milestone splines of
 its Fig. 5): rebuilt here from the decompose stage's ``temporal_primitives`` (U, S) and
 ``temporal_milestones`` (each primitive's milestones are clustered on their own, so the first k of them
-make the k-primitive policy). On the iCub the policy's encoder angles go through the hand's ``icub9``
-joint table; on any other hand the iCub's fingertips along the policy are retargeted, frame after frame,
-as a human's would be.
+make the k-primitive policy). A hand with an ``icub9`` joint table (the iCub) takes the policy's encoder
+angles through it; on any other hand the iCub's fingertips along the policy are retargeted, frame after
+frame, as a human's would be.
 """
 
 from __future__ import annotations
@@ -42,11 +42,16 @@ def policy_angles(policy: PreshapePolicy, t: np.ndarray) -> np.ndarray:
     return np.deg2rad(policy.trajectory(t))
 
 
-def icub_postures(icub: RobotHand, angles: np.ndarray, joints: tuple[str, ...]) -> np.ndarray:
-    """The iCub's hinge postures of encoder angles, through its ``icub9`` table."""
-    if "icub9" not in icub.spec.joint_map:
-        raise InputError(f"map: hand {icub.name} has no icub9 joint table")
-    postures, held = JointTable.from_spec(icub.spec.joint_map["icub9"]).apply(icub, angles, joints)
+def takes_encoders(hand: RobotHand) -> bool:
+    """Whether a hand maps iCub encoder angles by its own joint table (method ``joint``)."""
+    return "icub9" in hand.spec.joint_map
+
+
+def encoder_postures(hand: RobotHand, angles: np.ndarray, joints: tuple[str, ...]) -> np.ndarray:
+    """A hand's hinge postures of iCub encoder angles, through its ``icub9`` table."""
+    if not takes_encoders(hand):
+        raise InputError(f"map: hand {hand.name} has no icub9 joint table")
+    postures, held = JointTable.from_spec(hand.spec.joint_map["icub9"]).apply(hand, angles, joints)
     if held:
         raise InputError(f"map: policies: the policy lacks the iCub encoders of {', '.join(held)}")
     return postures
@@ -61,21 +66,21 @@ def map_policies(
     methods: list[str],
     ks: tuple[int, ...],
 ) -> pd.DataFrame:
-    """Every object's policy for each k onto every hand: the iCub by its table (method ``joint``), the
-    others by retargeting the iCub's fingertips (``position`` warm-started along the policy, ``vector``)."""
+    """Every object's policy for each k onto every hand: by the hand's ``icub9`` table (method ``joint``),
+    else by retargeting the iCub's fingertips (``position`` warm-started along the policy, ``vector``)."""
     rows = []
     for obj in sorted(set(primitives["object"].astype(str))):
         available = int((primitives["object"] == obj).sum())
         for k in (k for k in ks if k <= available):
             policy = rebuild_policy(primitives, milestones, obj, k)
             angles = policy_angles(policy, times)
-            icub_q = icub_postures(icub, angles, policy.joint_names)
+            icub_q = encoder_postures(icub, angles, policy.joint_names)
             # the iCub's five tips in the human palm frame, at its own scale: what the others retarget
             tips = icub.alignment.to_human(np.array([icub.tips(q) for q in icub_q]))
             for name, retargeter in retargeters.items():
                 hand = retargeter.hand
-                if hand.spec.model.builder == "icub":
-                    solved = {"joint": icub_q}
+                if takes_encoders(hand):
+                    solved = {"joint": encoder_postures(hand, angles, policy.joint_names)}
                 else:
                     solved = {}
                     if "position" in methods:
@@ -103,3 +108,23 @@ def policy_rebuild_error(primitives: pd.DataFrame, milestones: pd.DataFrame, pol
         expected = frame[list(rebuilt.joint_names)].to_numpy(dtype=float)
         worst = max(worst, float(np.max(np.abs(policy_angles(rebuilt, frame["t"].to_numpy()) - expected))))
     return worst
+
+
+def policy_tables(
+    primitives: pd.DataFrame,
+    milestones: pd.DataFrame,
+    policy: pd.DataFrame,
+    icub: RobotHand,
+    retargeters: Mapping[str, Retargeter],
+    methods: list[str],
+    ks: tuple[int, ...],
+) -> tuple[pd.DataFrame, str]:
+    """``robot_policies`` at decompose's policy times, and a summary line on how closely the policy
+    rebuilt from all primitives matches ``temporal_policy``."""
+    times = np.sort(policy["t"].unique())
+    mapped = map_policies(primitives, milestones, times, icub, retargeters, methods, ks)
+    note = (
+        "policies: each object's policy rebuilt from all its primitives and milestones differs from "
+        f"temporal_policy by at most {policy_rebuild_error(primitives, milestones, policy):.1e} rad"
+    )
+    return mapped, note

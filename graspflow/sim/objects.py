@@ -33,7 +33,6 @@ CATALOGUE: dict[str, ObjectSpec] = {
     )
 }
 SEED_002_OBJECTS = tuple(list(CATALOGUE)[:8])
-SEED_001_OBJECTS = ("banana", "wooden_block", "lemon")
 
 
 def checked(spec: ObjectSpec) -> ObjectSpec:

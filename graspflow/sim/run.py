@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from graspflow.errors import InputError
+from graspflow.map.policies import takes_encoders
 from graspflow.robot.hand import RobotHand
 from graspflow.sim.config import SimulateConfig
 from graspflow.sim.pull import DIRECTIONS, PullSettings
@@ -19,9 +20,9 @@ GRAVITY = 9.81
 
 
 def policy_preshape(policies: pd.DataFrame, hand: RobotHand, name: str, obj: str, k: int) -> np.ndarray:
-    """The end of the hand's k-primitive policy for ``obj`` (map's ``robot_policies``): the iCub's by its
-    table, any other hand's by fingertip retargeting."""
-    method = "joint" if hand.spec.model.builder == "icub" else "position"
+    """The end of the hand's k-primitive policy for ``obj`` (map's ``robot_policies``): by the hand's own
+    ``icub9`` table where it has one (the iCub), else by fingertip retargeting."""
+    method = "joint" if takes_encoders(hand) else "position"
     rows = policies[(policies["hand"] == name) & (policies["method"] == method) & (policies["object"] == obj)]
     rows = rows[rows["k"] == k]
     if rows.empty:
@@ -78,7 +79,8 @@ def grasp_grid(
     policies: pd.DataFrame | None,
     progress: Callable | None = None,
 ) -> pd.DataFrame:
-    """One trial per hand, object and mode (each policy k, and enveloping only), in that order."""
+    """One trial per hand, object and mode (each policy k, and enveloping only), in that order;
+    ``progress(description, total)`` makes the progress bar."""
     objects = cfg.object_specs()
     if "policy" in cfg.modes and policies is None:
         raise InputError("simulate: mode policy needs map's robot_policies", hint="run the map stage with policies")
@@ -90,7 +92,7 @@ def grasp_grid(
             if "enveloping" in cfg.modes:
                 work.append((name, hand, obj, "enveloping", 0))
     rows = []
-    for name, hand, obj, mode, k in progress(work) if progress else work:
+    for name, hand, obj, mode, k in progress("grasp trials", len(work))(work) if progress else work:
         preshape = hand.rest if mode == "enveloping" else policy_preshape(policies, hand, name, cfg.policy_object, k)
         rotation, origin = side_approach(hand, obj, cfg.clearance_m)
         settings = TrialSettings(

@@ -47,7 +47,6 @@ class Scene:
     target: int  # the mocap body
     hand_qpos: np.ndarray  # qpos address of each hand hinge, in RobotHand.joints order
     hand_actuators: np.ndarray  # actuator id of each of RobotHand.actuators
-    base_pose: tuple[np.ndarray, np.ndarray]  # the hand base's world position and quaternion
     palm_normal: np.ndarray  # world: out of the palm, towards the object (palmar)
 
 
@@ -134,7 +133,7 @@ def build_scene(
     if hand is None:
         none = np.zeros(0, int)
         normal = -np.asarray(palm_rotation)[:, 2]
-        return Scene(model, model.body("object").id, -1, -1, none, none, (position, _quat(rotation)), normal)
+        return Scene(model, model.body("object").id, -1, -1, none, none, normal)
     qpos = np.array([model.joint(HAND_PREFIX + j).qposadr[0] for j in hand.joints])
     actuators = np.array([model.actuator(HAND_PREFIX + a).id for a in hand.actuators])
     return Scene(
@@ -144,7 +143,6 @@ def build_scene(
         model.body("hand_target").mocapid[0],
         qpos,
         actuators,
-        (position, _quat(rotation)),
         -np.asarray(palm_rotation)[:, 2],
     )
 

@@ -47,33 +47,28 @@ def _steps(model: mujoco.MjModel, seconds: float) -> int:
     return max(1, round(seconds / model.opt.timestep))
 
 
-def _hand_object_contacts(scene: Scene, data: mujoco.MjData) -> tuple[int, float]:
+def hand_contacts(scene: Scene, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The contacts on the object of anything but the world (the table): points, normals into the object
+    and overlap depths (>= 0 when penetrating)."""
     model = scene.model
-    count, deepest = 0, 0.0
-    for k in range(data.ncon):
-        contact = data.contact[k]
-        bodies = {int(model.geom_bodyid[contact.geom1]), int(model.geom_bodyid[contact.geom2])}
-        if scene.object_body in bodies and bodies != {scene.object_body, 0}:
-            count += 1
-            deepest = max(deepest, -float(contact.dist))
-    return count, deepest
-
-
-def contact_quality(scene: Scene, data: mujoco.MjData, mu: float) -> float:
-    """Q1 of the hand's contacts on the object in ``data`` (normals into the object)."""
-    model = scene.model
-    points, normals = [], []
+    points, normals, depths = [], [], []
     for k in range(data.ncon):
         contact = data.contact[k]
         first, second = int(model.geom_bodyid[contact.geom1]), int(model.geom_bodyid[contact.geom2])
         if scene.object_body not in (first, second) or 0 in (first, second):
-            continue  # not the object, or the object on the table
+            continue
         normal = np.array(contact.frame[:3])  # from geom1 towards geom2
         points.append(np.array(contact.pos))
         normals.append(normal if second == scene.object_body else -normal)
-    centre = data.xipos[scene.object_body]
+        depths.append(-float(contact.dist))
+    return np.array(points).reshape(-1, 3), np.array(normals).reshape(-1, 3), np.array(depths)
+
+
+def contact_quality(scene: Scene, data: mujoco.MjData, mu: float) -> float:
+    """Q1 of the hand's contacts on the object in ``data``."""
+    points, normals, _ = hand_contacts(scene, data)
     frame = data.xmat[scene.object_body].reshape(3, 3)
-    return q1(np.array(points).reshape(-1, 3), np.array(normals).reshape(-1, 3), mu, centre, frame=frame)
+    return q1(points, normals, mu, data.xipos[scene.object_body], frame=frame)
 
 
 def run_trial(
@@ -129,7 +124,8 @@ def run_trial(
         mujoco.mj_step(model, data)
     rise = float(data.xpos[scene.object_body][2]) - start_z
     lifted = hand is not None and rise >= settings.lifted_min_m
-    contacts, penetration = _hand_object_contacts(scene, data) if hand is not None else (0, 0.0)
+    depths = hand_contacts(scene, data)[2] if hand is not None else np.zeros(0)
+    contacts, penetration = len(depths), float(depths.max(initial=0.0))
     pulls: list[PullResult] = []
     if lifted:
         lifted_state = mujoco.MjData(model)
