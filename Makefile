@@ -36,8 +36,15 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m bench --out bench-results
 
+# The real recordings beside the project, when they are there, get their own run; the report shows them.
+REAL_RECORDINGS := $(wildcard ../shared/data/contactpose)
+
 reproduce-paper: $(STAMP)
+ifneq ($(REAL_RECORDINGS),)
+	$(BIN)/graspflow run configs/real_recordings.yaml
+endif
 	$(BIN)/graspflow run $(CONFIG)
+	@echo "report: runs/$(basename $(notdir $(CONFIG)))/reports/index.html"
 
 clean:
 	rm -rf runs bench-results .pytest_cache

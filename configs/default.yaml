@@ -34,6 +34,7 @@ decompose:
   methods: [pca, ica, nmf, nmfsc, kmeans]
   components: 5
   postures: {selection: final, joints: inner}   # seed 001's hand joints, no wrist
+  keypoints: {selection: final}                 # seed 001 itself: the ContactPose hands' keypoint angles
   temporal: {subject: icub, primitives: 3, clusters: 7}
   multimodal: {path: ../data/lab/cups/multimodal.parquet}
 map:
@@ -45,3 +46,6 @@ simulate:
   # seed 002 Table I: each hand grasps seed 002's eight objects, preshaped by the cuboid policy with
   # k = 3, 2, 1 primitives and by enveloping alone
   hands: [shadow, allegro, leap, icub, rbo3]
+report:
+  # the real recordings' run (make reproduce-paper runs configs/real_recordings.yaml first when ../shared is there)
+  real_recordings: ../runs/real_recordings

@@ -50,9 +50,17 @@ def reporter(quiet: bool, folders: dict[str, Path]) -> Callable[[Execution], Non
             for table, rows in execution.rows.items():
                 console.print(f"  wrote {folders[execution.stage] / table}.parquet ({rows} rows)", markup=False)
         status = f"ran ({execution.reason})" if execution.ran else "up to date"
-        console.print(f"{execution.stage}: {status}", markup=False)
+        console.print(f"{execution.stage}: {status} in {format_seconds(execution.wall_s)}", markup=False)
 
     return report
+
+
+def format_seconds(seconds: float) -> str:
+    """``4.2 s`` under a minute, else ``3 min 07 s``."""
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    minutes, rest = divmod(round(seconds), 60)
+    return f"{minutes} min {rest:02d} s"
 
 
 def user_errors(command: Callable) -> Callable:

@@ -22,6 +22,8 @@ def _postures_input(config) -> TableInput:
 def reads(config) -> list[Input]:
     cfg = config.decompose
     items: list[Input] = [_postures_input(config)] if cfg.methods else []
+    if cfg.keypoints is not None:
+        items.append(TableInput("fit", "keypoint_angles"))
     items.append(TableInput("ingest", "trials"))
     if cfg.temporal is not None:
         items += [TableInput("ingest", "joint_angles"), TableInput("ingest", "tactile", required=False)]
@@ -40,6 +42,11 @@ def run(ctx: StageContext) -> StageResult:
         result = postural_synergies(ctx.read(source.stage, source.table), trials, cfg, seed)
         tables.update(result.tables)
         summary += result.summary
+    if cfg.keypoints is not None:
+        keypoint_cfg = cfg.model_copy(update={"postures": cfg.keypoints})
+        result = postural_synergies(ctx.read("fit", "keypoint_angles"), trials, keypoint_cfg, seed)
+        tables.update({f"keypoint_{name}": table for name, table in result.tables.items()})
+        summary += [f"keypoint_angles: {line}" for line in result.summary]
     if cfg.temporal is not None:
         tactile = ctx.read("ingest", "tactile") if ctx.has("ingest", "tactile") else None
         temporal = temporal_synergies(ctx.read("ingest", "joint_angles"), tactile, cfg.temporal, seed, trials)
@@ -58,7 +65,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="decompose",
-    code_version="5",
+    code_version="6",
     section=DecomposeConfig,
     reads=reads,
     writes=Outputs(tables=DECOMPOSE_TABLES),
@@ -68,7 +75,8 @@ STAGE = Stage(
         "Decompose joint angles into synergies: PCA and ICA (seed 001), NMF, NMF with sparseness constraints "
         "(Hoyer) and k-means prototypes; robot demonstrations into temporal synergies and a preshaping policy "
         "(seed 002); multimodal grasp samples into seed 003's Tables 1 and 2. Reads <run_dir>/fit and ingest "
-        "artifacts, writes <run_dir>/decompose/synergies, pca_variance, temporal_*, multimodal_table1/2 and figures."
+        "artifacts, writes <run_dir>/decompose/synergies, pca_variance, keypoint_* (the ContactPose keypoint "
+        "angles as a second source), temporal_*, multimodal_table1/2 and figures."
     ),
 )
 app = single_stage_app(STAGE)

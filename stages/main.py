@@ -11,6 +11,7 @@ from rich.table import Table as RichTable
 
 from graspflow.errors import GraspflowError
 from graspflow.io.artifacts import describe
+from graspflow.report.config import ReportConfig
 from stages.common import console, progress_bars, reporter, user_errors
 from stages.registry import PIPELINE, PLANNED, load
 
@@ -77,6 +78,22 @@ def run(
     executions += _run(cfg, plan, force=force, quiet=quiet)
     if not any(e.ran for e in executions):
         console.print("nothing to do: every stage is up to date")
+
+
+@app.command()
+@user_errors
+def report(
+    config: Annotated[Path, typer.Argument(help="YAML config of the run to report on.")],
+    force: Annotated[bool, typer.Option("--force", help="Rewrite the report even if it is up to date.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No summary lines.")] = False,
+) -> None:
+    """Write <run_dir>/reports/index.html and summary.md from the artifacts that exist; runs no other stage."""
+    cfg = load(config)
+    if cfg.report is None:  # the report's defaults when the config has no section of its own
+        cfg = cfg.model_copy(update={"report": ReportConfig()})
+    _run(cfg, ["report"], force=force, quiet=quiet)
+    if not quiet:
+        console.print(f"report: {PIPELINE.folders(cfg)['report'] / 'index.html'}", markup=False)
 
 
 @app.command()

@@ -9,10 +9,19 @@ from pathlib import Path
 
 from graspflow.config.loading import RootConfig, load_config, root_model
 from graspflow.pipeline.runner import Pipeline
-from stages import decompose, fit, ingest, lab, map, simulate, taxonomy
+from stages import decompose, fit, ingest, lab, map, report, simulate, taxonomy
 
-STAGES = (lab.STAGE, ingest.STAGE, fit.STAGE, decompose.STAGE, taxonomy.STAGE, map.STAGE, simulate.STAGE)
-PLANNED = ("report",)  # stages of the design not built yet
+STAGES = (
+    lab.STAGE,
+    ingest.STAGE,
+    fit.STAGE,
+    decompose.STAGE,
+    taxonomy.STAGE,
+    map.STAGE,
+    simulate.STAGE,
+    report.STAGE,
+)
+PLANNED: tuple[str, ...] = ()  # stages of the design not built yet
 
 PIPELINE = Pipeline(STAGES)
 Config = root_model({stage.name: stage.section for stage in STAGES})

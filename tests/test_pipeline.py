@@ -78,7 +78,7 @@ def test_stage_selection_options(project, runner, monkeypatch):
     assert "ingest: up to date" in _run(runner, config, "--until", "ingest")
     for args, message in [
         (["--only", "fitt"], "--only fitt: unknown stage"),
-        (["--until", "report"], "--until report: the report stage is not built yet"),
+        (["--until", "reprot"], "--until reprot: unknown stage"),
     ]:
         result = runner.invoke(app, ["run", str(config), *args])
         assert result.exit_code == 2 and message in result.stderr

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 
 import numpy as np
 import pytest
@@ -169,6 +170,19 @@ decompose: {{methods: [pca, ica], components: 3, postures: {{source: keypoint_an
     np.testing.assert_allclose(
         variance.cumulative_variance_ratio, np.cumsum(singular**2 / np.sum(singular**2))[: len(variance)], atol=1e-9
     )
+    # the report's real-recordings section shows these residuals, labelled as real recordings
+    report = tmp_path / "report.yaml"
+    report.write_text(
+        f"run_dir: {tmp_path / 'report'}\nreport: {{sections: [real], real_recordings: {tmp_path / 'run'}}}\n"
+    )
+    result = runner.invoke(app, ["report", str(report), "-q"])
+    assert result.exit_code == 0, result.output
+    html = (tmp_path / "report" / "reports" / "index.html").read_text()
+    assert '<span class="label">real recordings</span>' in html
+    for marker, value in rms_mm.items():
+        cell = re.search(rf"<td [^>]*&quot;column&quot;: &quot;{marker}&quot;[^>]*>([0-9.]+)</td>", html)
+        assert cell is not None and cell.group(1) == f"{value:.2f}", marker
+    assert "decompose/temporal_rmse.parquet is missing: run the decompose stage" in html
 
 
 def test_temporal_synergies_of_the_real_icub_recordings(shared_data, tmp_path, runner):

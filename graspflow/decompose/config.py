@@ -28,6 +28,12 @@ class PostureSelection(StrictModel):
     sources: list[str] | None = Field(None, description="ingest sources whose trials are decomposed; default all")
 
 
+class KeypointPostures(PostureSelection):
+    """Seed 001's postures: fit's keypoint_angles (ContactPose), decomposed beside the main posture source."""
+
+    source: Literal["keypoint_angles"] = "keypoint_angles"
+
+
 class TemporalConfig(StrictModel):
     """Seed 002 on robot demonstrations ingested as joint_angles + tactile."""
 
@@ -60,5 +66,10 @@ class DecomposeConfig(StrictModel):
     components: PositiveInt = Field(5, description="components per method on joint angles")
     nmfsc_sparseness: float = Field(0.5, ge=0.0, lt=1.0, description="Hoyer sparseness of NMF-SC synergies")
     postures: PostureSelection = PostureSelection()
+    keypoints: KeypointPostures | None = Field(
+        None,
+        description="a second decomposition, of fit's keypoint_angles (seed 001), written as keypoint_synergies "
+        "and keypoint_pca_variance",
+    )
     temporal: TemporalConfig | None = None
     multimodal: MultimodalConfig | None = None

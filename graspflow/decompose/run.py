@@ -27,6 +27,8 @@ from graspflow.postures import choose_joints, movement_postures, movement_window
 DECOMPOSE_TABLES = (
     "synergies",
     "pca_variance",
+    "keypoint_synergies",
+    "keypoint_pca_variance",
     "temporal_rmse",
     "temporal_policy",
     "temporal_milestones",

@@ -89,13 +89,17 @@ def read_commit(folder: str | Path) -> dict[str, Any] | None:
 
 
 def commit(
-    staging: Staging, tables: Mapping[str, Table], provenance: Provenance, summary: Sequence[str] = ()
+    staging: Staging,
+    tables: Mapping[str, Table],
+    provenance: Provenance,
+    summary: Sequence[str] = (),
+    wall_s: float | None = None,
 ) -> dict[str, Any]:
     """Publish ``tables`` and every file in ``staging`` at once; returns the commit record.
 
     ``provenance.outputs`` must name the tables; its ``files`` are filled in here with the sha256 of
     every staged file, so each table records the figures and files written with it. ``summary`` (the
-    stage's lines for a person) is kept in the record.
+    stage's lines for a person) is kept in the record, with ``wall_s``, the seconds the stage took.
     """
     if set(provenance.outputs) != set(tables):
         raise ValueError(f"provenance lists {sorted(provenance.outputs)} but tables are {sorted(tables)}")
@@ -116,6 +120,7 @@ def commit(
             "outputs": dict(sorted(outputs.items())),
             "tables": sorted(tables),
             "summary": list(summary),
+            "wall_s": wall_s,
         }
         record.pop("files")
         staged_record = staging.root / COMMIT_RECORD

@@ -12,6 +12,7 @@ from __future__ import annotations
 import fcntl
 import graphlib
 import os
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ class Execution:
     reason: str
     summary: list[str] = field(default_factory=list)
     rows: dict[str, int] = field(default_factory=dict)
+    wall_s: float = 0.0
 
 
 class Pipeline:
@@ -164,6 +166,7 @@ class Pipeline:
         progress: ProgressFactory = _no_progress,
     ) -> Execution:
         """Run one stage unless it is up to date, and commit all its outputs at once."""
+        started = time.perf_counter()
         stage = self.stages[name]
         folders = self.folders(config)
         self.check_inputs(config, [name])
@@ -171,7 +174,7 @@ class Pipeline:
         reason = "forced" if force else reason
         folder = folders[name]
         if reason is None:
-            return Execution(name, False, "up to date")
+            return Execution(name, False, "up to date", wall_s=time.perf_counter() - started)
         with folder_lock(folder) if not folder.is_relative_to(config.run_dir) else nullcontext():
             staging = Staging(folder)
             try:
@@ -202,9 +205,10 @@ class Pipeline:
                 outputs=tuple(result.tables),
                 seed=config.seed,
             )
-            commit(staging, result.tables, provenance, result.summary)
+            wall_s = time.perf_counter() - started
+            commit(staging, result.tables, provenance, result.summary, wall_s=round(wall_s, 3))
         rows = {table: len(item.frame) for table, item in result.tables.items()}
-        return Execution(name, True, reason, list(result.summary), rows)
+        return Execution(name, True, reason, list(result.summary), rows, wall_s)
 
     def run(
         self,

@@ -1,0 +1,63 @@
+"""Build the report from a run's artifacts: one section per paper, the robot hands, the real recordings."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from graspflow.report.artifacts import RunArtifacts
+from graspflow.report.html import render_html
+from graspflow.report.markdown import render_markdown
+from graspflow.report.model import Report
+from graspflow.report.sections import contactpose, eigenspaces, kinaesthetic, multimodal, real, robots
+from graspflow.report.sections.common import SectionInputs
+from graspflow.report.sections.environment import environment_table
+from graspflow.report.values import PaperEntry
+
+SECTIONS = {
+    "seed000": eigenspaces.build,
+    "seed001": contactpose.build,
+    "seed002": kinaesthetic.build,
+    "seed003": multimodal.build,
+    "robots": robots.build,
+    "real": real.build,
+}
+# The stages whose tables each section reads, so that the report stage declares them as inputs.
+SECTION_TABLES: dict[str, dict[str, tuple[str, ...]]] = {
+    "seed000": {"fit": ("residuals",), "taxonomy": ("eigenspaces", "assignments", "scores")},
+    "seed001": {
+        "fit": ("keypoint_angles",),
+        "decompose": ("keypoint_synergies", "keypoint_pca_variance"),
+        "map": ("robot_synergies",),
+        "simulate": ("grasps",),
+    },
+    "seed002": {"decompose": ("temporal_rmse", "temporal_milestones"), "simulate": ("grasps",)},
+    "seed003": {"decompose": ("multimodal_table1", "multimodal_table2")},
+    "robots": {"map": ("retarget_errors", "robot_grasp_types")},
+}
+REAL_TABLES = {"fit": ("residuals", "keypoint_residuals"), "decompose": ("temporal_rmse",)}
+
+
+def build_report(
+    *,
+    title: str,
+    sections: Sequence[str],
+    folders: Mapping[str, Path],
+    run_dir: Path,
+    paper: Mapping[str, PaperEntry],
+    config: Mapping[str, str],
+    stages: Sequence[str],
+    real_folders: Mapping[str, Path] | None = None,
+    real_dir: Path | None = None,
+) -> Report:
+    """The report's content; ``stages`` are the pipeline's stages in order (for the wall times)."""
+    artifacts = RunArtifacts(folders, run_dir)
+    real_artifacts = RunArtifacts(real_folders, real_dir) if real_folders is not None else None
+    inputs = SectionInputs(artifacts, paper, config, real_artifacts)
+    built = [SECTIONS[name](inputs) for name in sections]
+    return Report(title, built, environment_table(artifacts, [s for s in stages if artifacts.record(s) is not None]))
+
+
+def write_report(report: Report) -> dict[str, str]:
+    """The report's files (relative path -> text): ``index.html`` and ``summary.md``."""
+    return {"index.html": render_html(report), "summary.md": render_markdown(report)}

@@ -1,0 +1,23 @@
+"""The ``report:`` config section."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from graspflow.config.types import ResolvedPath, StrictModel
+
+SectionName = Literal["seed000", "seed001", "seed002", "seed003", "robots", "real"]
+
+
+class ReportConfig(StrictModel):
+    title: str = "graspflow: the four papers' experiments, run end to end"
+    sections: list[SectionName] = Field(
+        ["seed000", "seed001", "seed002", "seed003", "robots", "real"],
+        description="seed000-003: one per paper; robots: the retargeting; real: the real recordings' run",
+    )
+    real_recordings: ResolvedPath | None = Field(
+        None, description="run folder of configs/real_recordings.yaml (its ingest, fit and decompose folders)"
+    )
+    paper_values: ResolvedPath | None = Field(None, description="a paper-values YAML instead of graspflow's own")

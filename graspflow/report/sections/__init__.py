@@ -1,0 +1,1 @@
+"""One module per report section; each builds a :class:`~graspflow.report.model.Section` from the artifacts."""

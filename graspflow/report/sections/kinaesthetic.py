@@ -1,0 +1,100 @@
+"""Seed 002: temporal synergies of kinaesthetic iCub demonstrations, and grasp trials graded by Table II."""
+
+from __future__ import annotations
+
+from graspflow.report.artifacts import RunArtifacts
+from graspflow.report.model import Cell, ReportTable, Section
+from graspflow.report.sections.common import SectionInputs, add_comparisons, describe_run
+from graspflow.report.tables import Column, artifact_table
+from graspflow.report.values import Ref
+
+TITLE = "Simplifying Grasping Complexity through Generalization of Kinaesthetically Learned Synergies"
+METHOD = "Kinaesthetic teaching: SVD temporal synergies, K-Means milestones, kinematic enveloping (seed 002)"
+PAPER = [
+    "An iCub hand (9 motors) was moved by a teacher through grasps of a cuboid; its encoder and fingertip "
+    "recordings were Savitzky-Golay filtered and decomposed by SVD into eigenpostures with temporal modulation. "
+    "Two or three primitives reconstruct the demonstrations well: the largest error over all trials is 11.6 % "
+    "with two and 9.5 % with three (Fig. 3). K-Means milestones and cubic splines merged the demonstrations into "
+    "one preshaping policy. On the robot, each of eight objects was preshaped by the policy with 3, 2 or 1 "
+    "primitives or not at all, then closed by kinematic enveloping (Algorithm 1: every T = 1.6 s each moving joint "
+    "rises c; success when at least 6 joints are stationary), and graded 0-4 by how hard the grip was to break "
+    "(Table II medians 4.9, 15.8, 51.6 and 92.4 N). Table I: the cuboid, cylinder, receiver, markers and handle "
+    "were graded 4 to 3 with 2 or 3 primitives, the mouse 2, the CD case 1 and the glass 0.",
+]
+
+
+def build(inputs: SectionInputs) -> Section:
+    section = Section("seed002", TITLE, METHOD, PAPER)
+    artifacts = inputs.artifacts
+    section.ran.append(
+        "The virtual lab's iCub demonstrations (the iCub Grasp Dataset's text format) were ingested and decomposed "
+        "(decompose.temporal); map rebuilt the cuboid policy with k = 1, 2, 3 primitives for every hand, and the "
+        "simulate stage ran Table I in MuJoCo for each hand: approach from the side, preshape, enveloping, a 10 cm "
+        "lift and pulls in six directions ramped until the object slips; the weakest direction's slip force gives "
+        "the grade on Table II's bands."
+    )
+    if describe_run(section, inputs, {"decompose": ("temporal_rmse", "temporal_milestones")}):
+        add_comparisons(section, inputs, "seed002_rmse")
+        section.tables.append(
+            rmse_by_primitives(artifacts, "Fig. 3 as numbers: reconstruction error of the demonstrations")
+        )
+        section.figures += artifacts.figures(
+            "decompose",
+            {
+                "figures/temporal_rmse.png": "RMSE by joint and number of primitives (Fig. 3)",
+                "figures/temporal_policy_splines.png": "Merged policy: milestones and splines (Fig. 5)",
+            },
+        )
+    if describe_run(section, inputs, {"simulate": ("grasps",)}):
+        add_comparisons(section, inputs, "seed002_table1_grades")
+        section.tables.append(_table_i(inputs))
+        section.figures += artifacts.figures(
+            "simulate",
+            {
+                "figures/table_i.png": "Table I analog: grades per hand, object and preshape",
+                "figures/slip_forces.png": "Slip force per direction",
+            },
+        )
+    section.discussion.append(
+        "The lab's demonstrations are generated from smooth closing profiles, so two or three primitives leave less "
+        "error than on the real robot. The grasp trials differ from the paper's in kind: MuJoCo primitives with "
+        "chosen sizes and masses stand in for the real objects, the force that breaks the grip is ramped by the "
+        "simulation instead of an operator's hand, the approach is a fixed side approach where the paper placed "
+        "the hand by hand within 5 cm of the grasp point, and enveloping commands come every 40 ms instead of "
+        "1.6 s, so durations are not comparable. Most failed trials are objects knocked over during the approach "
+        "or the preshape ('failure' in the grasps table)."
+    )
+    return section
+
+
+def rmse_by_primitives(artifacts: RunArtifacts, caption: str) -> ReportTable:
+    """The largest and median reconstruction error of the demonstrations, per number of primitives."""
+    frame = artifacts.table("decompose", "temporal_rmse")
+    return artifact_table(
+        artifacts,
+        "decompose",
+        "temporal_rmse",
+        ["primitives"],
+        [
+            Column("rmse_percent", "largest RMSE (%)", 1, reduce="max"),
+            Column("rmse_percent", "median RMSE (%)", 2, reduce="median"),
+            Column("rmse_deg", "largest RMSE (deg)", 1, reduce="max"),
+        ],
+        caption,
+        rows=[{"primitives": k} for k in sorted(frame["primitives"].unique())],
+    )
+
+
+def _table_i(inputs: SectionInputs) -> ReportTable:
+    """Grades per object and preshape (rows) and hand (columns), as Table I's grade column."""
+    grasps = inputs.artifacts.table("simulate", "grasps")
+    hands = list(dict.fromkeys(grasps["hand"]))
+    rows = []
+    for (obj, mode, k), _ in grasps.groupby(["object", "mode", "k"], sort=False):
+        preshape = f"k = {k}" if mode == "policy" else "enveloping only"
+        cells = [Cell(obj.replace("_", " ")), Cell(preshape)]
+        for hand in hands:
+            ref = Ref("simulate", "grasps", "grade", {"hand": hand, "object": obj, "mode": mode, "k": k})
+            cells.append(Cell.number(inputs.artifacts.value(ref), 0, ref=ref))
+        rows.append(cells)
+    return ReportTable("Table I analog: grade of stability per hand (0-4)", ["object", "preshape", *hands], rows)

@@ -1,0 +1,48 @@
+"""Seed 003: decomposition of multimodal grasp samples, and predicting the modalities a sample lacks."""
+
+from __future__ import annotations
+
+from graspflow.report.model import Section
+from graspflow.report.sections.common import SectionInputs, add_comparisons, describe_run
+
+TITLE = "Decomposition of Multimodal Data for Affordance-Based Identification of Potential Grasps"
+METHOD = "Multimodal decomposition: PCA, k-Means, NMF, NMF with sparseness constraints (seed 003)"
+PAPER = [
+    "Grasp samples of cups joined five modalities in one vector: a depth image and a silhouette of the object, "
+    "the contact areas, 27 x 3 hand marker positions and a grasp-type one-hot. PCA, k-Means, NMF and NMF with "
+    "sparseness constraints (Hoyer 2004) were fitted with 50 to 250 components or all. Table 1 gives the "
+    "normalised reconstruction error on the training and on held-out objects: PCA lowest (65.6e-3 with all "
+    "components on test), k-Means highest (about 0.17). Table 2 predicts the hand modalities from the object "
+    "alone: NMSE of all and of the predicted modalities, the contact-centroid error in pixels and the fingertip "
+    "error in millimetres (22-52 mm on the test objects).",
+]
+
+
+def build(inputs: SectionInputs) -> Section:
+    section = Section("seed003", TITLE, METHOD, PAPER)
+    section.ran.append(
+        "The virtual lab's cups (rendered depth and silhouette, contacts, markers and grasp type per sample, "
+        "written as one multimodal table) were decomposed by the decompose stage (decompose.multimodal) with the "
+        "paper's component counts, on the paper's kind of split: whole objects held out for the test."
+    )
+    if describe_run(section, inputs, {"decompose": ("multimodal_table1",)}):
+        add_comparisons(section, inputs, "seed003_table1_train", "seed003_table1_test")
+        section.figures += inputs.artifacts.figures(
+            "decompose", {"figures/multimodal_table1.png": "Table 1 as bars: NMSE per method and component count"}
+        )
+    if describe_run(section, inputs, {"decompose": ("multimodal_table2",)}):
+        add_comparisons(
+            section,
+            inputs,
+            *(
+                f"seed003_table2_{name}_{split}"
+                for split in ("train", "test")
+                for name in ("nmse_all", "nmse_measured", "contact_error_px", "fingertip_error_mm")
+            ),
+        )
+    section.discussion.append(
+        "The lab's cups are 16 procedurally shaped cups with their own image size and marker noise, not the "
+        "paper's scanned cups, so errors agree in ordering more than in value: a small training error with many "
+        "components and the k-Means test error that does not fall with more prototypes are the patterns to compare."
+    )
+    return section
