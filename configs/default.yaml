@@ -46,6 +46,9 @@ simulate:
   # seed 002 Table I: each hand grasps seed 002's eight objects, preshaped by the cuboid policy with
   # k = 3, 2, 1 primitives and by enveloping alone
   hands: [shadow, allegro, leap, icub, rbo3]
+  hand_objects: {rbo3: [banana, wooden_block, lemon]}   # seed 001 Fig. 7
+  # the Allegro's and the iCub's k = 2 cuboid grasp at four frictions, three jittered approaches each
+  sweeps: {hands: [allegro, icub], objects: [cuboid], friction: [0.3, 0.6, 0.9, 1.2]}
 report:
   # the real recordings' run (make reproduce-paper runs configs/real_recordings.yaml first when ../shared is there)
   real_recordings: ../runs/real_recordings

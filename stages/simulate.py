@@ -8,7 +8,8 @@ from graspflow.robot.hand import load_hand
 from graspflow.robot.registry import hand_spec, locate_model
 from graspflow.sim.config import SimulateConfig
 from graspflow.sim.figures import FIGURES
-from graspflow.sim.run import grasp_grid
+from graspflow.sim.run import HandSource, grasp_grid
+from graspflow.sim.sweeps import sweep_table
 from stages.common import single_stage_app
 
 
@@ -17,10 +18,14 @@ def _menagerie_root(config):
     return cfg.menagerie_root or (config.map.menagerie_root if config.map is not None else None)
 
 
+def _needs_policies(cfg: SimulateConfig) -> bool:
+    return "policy" in cfg.modes or (cfg.sweeps is not None and cfg.sweeps.mode == "policy")
+
+
 def reads(config) -> list[Input]:
     cfg = config.simulate
     items: list[Input] = []
-    if "policy" in cfg.modes:
+    if _needs_policies(cfg):
         items.append(TableInput("map", "robot_policies"))
     root = _menagerie_root(config)
     files = [locate_model(hand_spec(h), path=cfg.models.get(h), menagerie_root=root) for h in cfg.hands]
@@ -30,12 +35,16 @@ def reads(config) -> list[Input]:
 def run(ctx: StageContext) -> StageResult:
     cfg: SimulateConfig = ctx.section
     cfg.object_specs()  # bad objects fail before any hand is loaded
+    for name in cfg.sweeps.objects if cfg.sweeps is not None else ():
+        cfg.object_spec(name)
     root = _menagerie_root(ctx.config)
+    sources = {name: HandSource(name, cfg.models.get(name), root) for name in cfg.hands}
     hands = {name: load_hand(name, path=cfg.models.get(name), menagerie_root=root) for name in cfg.hands}
-    policies = ctx.read("map", "robot_policies") if "policy" in cfg.modes else None
-    grasps = grasp_grid(hands, cfg, policies, ctx.progress)
-    summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects"]
-    for hand, frame in grasps.groupby("hand", sort=False):
+    policies = ctx.read("map", "robot_policies") if _needs_policies(cfg) else None
+    grasps = grasp_grid(hands, cfg, policies, ctx.progress, seed=ctx.config.seed, sources=sources)
+    own = "".join(f"; {hand} also {', '.join(names)}" for hand, names in cfg.hand_objects.items())
+    summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects{own}"]
+    for hand, frame in grasps[grasps["sweep"] == ""].groupby("hand", sort=False):
         summary.append(
             f"{hand}: lifted {int(frame['lifted'].sum())} of {len(frame)}, mean grade {frame['grade'].mean():.2f}, "
             f"{frame['wall_s'].sum():.0f} s"
@@ -45,23 +54,42 @@ def run(ctx: StageContext) -> StageResult:
         "weakest_slip_n": Column("N", "the smallest of the six directions' slip forces"),
         "q1": Column("", "Ferrari-Canny Q1 of the hand-object contacts after enveloping"),
         "rise_m": Column("m", "how far the object rose with the hand's 10 cm lift"),
+        "success": Column("", "DexGraspBench's test: lifted, and the grip holds 10 m N in all six directions"),
+        "sweep": Column("", "'' for the Table I grid, else the variable the trial sweeps (friction, mass_kg)"),
+        "jitter": Column("", "the approach's jitter sample (seeded)"),
     }
-    return StageResult({"grasps": Table(grasps, columns)}, summary)
+    tables = {"grasps": Table(grasps, columns)}
+    if cfg.sweeps is not None:
+        sweeps = sweep_table(grasps)
+        tables["sweeps"] = Table(
+            sweeps,
+            {
+                "success_rate": Column("", "trials whose grip held 10 m N in all six directions, over trials"),
+                "wilson_low": Column("", "Wilson 95 % interval of the success rate, lower end"),
+                "wilson_high": Column("", "Wilson 95 % interval of the success rate, upper end"),
+                "value": Column("", "the swept variable's value (friction coefficient, or kg)"),
+            },
+        )
+        for (hand, obj, sweep), frame in sweeps.groupby(["hand", "object", "sweep"], sort=False):
+            rates = ", ".join(f"{v:g}: {r:.2f}" for v, r in zip(frame["value"], frame["success_rate"], strict=True))
+            summary.append(f"{hand} {obj} {sweep} sweep, success rate by value: {rates}")
+    return StageResult(tables, summary)
 
 
 STAGE = Stage(
     name="simulate",
-    code_version="1",
+    code_version="2",
     section=SimulateConfig,
     reads=reads,
-    writes=Outputs(tables=("grasps",)),
+    writes=Outputs(tables=("grasps", "sweeps")),
     run=run,
     figures=FIGURES,
     help=(
         "Grasp trials in MuJoCo (seed 002 Table I): each hand approaches each object from the side, preshapes by "
         "the iCub policy of map's robot_policies (k primitives) or not at all, closes by kinematic enveloping "
         "(Algorithm 1), lifts 10 cm and resists pulls in six directions; graded by the weakest slip force "
-        "(Table II). Reads map robot_policies and the hands' models; writes <run_dir>/simulate/grasps and figures."
+        "(Table II); optional friction and mass sweeps with success rates. Reads map robot_policies and the "
+        "hands' models; writes <run_dir>/simulate/grasps, sweeps and figures."
     ),
 )
 app = single_stage_app(STAGE)

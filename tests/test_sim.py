@@ -219,12 +219,16 @@ def test_simulate_stage_grades_every_hand_object_and_mode(small_map_run):
     from graspflow.io.artifacts import read_table
     from stages.main import app
 
-    section = "simulate:\n  hands: [icub, rbo3]\n  objects: [cuboid, cylinder]\n  policy_k: [2]\n"
+    section = (
+        "simulate:\n  hands: [icub, rbo3]\n  objects: [cuboid, cylinder]\n  policy_k: [2]\n"
+        "  hand_objects: {rbo3: [lemon]}\n"
+    )
     root, config = _simulate_config(small_map_run, section, "simulate.yaml")
     result = CliRunner().invoke(app, ["run", str(config)])
     assert result.exit_code == 0, result.output
     grasps = read_table(root / "run" / "simulate" / "grasps.parquet")
-    assert len(grasps) == 2 * 2 * 2
+    assert len(grasps) == 2 * 2 * 2 + 2  # the lemon for the RBO Hand 3 alone
+    assert set(grasps[grasps.object == "lemon"].hand) == {"rbo3"}
     assert set(zip(grasps["mode"], grasps["k"], strict=True)) == {("policy", 2), ("enveloping", 0)}
     assert grasps.grade.between(0, 4).all() and (grasps.grade[~grasps.lifted] == 0).all()
     lifted = grasps[grasps.lifted]
@@ -243,6 +247,11 @@ def test_simulate_stage_grades_every_hand_object_and_mode(small_map_run):
     [
         ("simulate:\n  hands: [icub]\n  objects: [anvil]\n", "unknown object 'anvil'"),
         ("simulate:\n  hands: [icub]\n  friction: 3.0\n", "friction 3.0 is outside (0, 2]"),
+        ("simulate:\n  hands: [icub]\n  hand_objects: {rbo3: [lemon]}\n", "'rbo3' is not one of simulate.hands"),
+        ("simulate:\n  hands: [icub]\n  hand_objects: {icub: [anvil]}\n", "unknown object 'anvil'"),
+        ("simulate:\n  hands: [icub]\n  sweeps: {objects: [anvil]}\n", "unknown object 'anvil'"),
+        ("simulate:\n  hands: [icub]\n  sweeps: {friction: [0.5, 2.5]}\n", "friction 2.5 is outside (0, 2]"),
+        ("simulate:\n  hands: [icub]\n  sweeps: {hands: [leap]}\n", "'leap' is not one of simulate.hands"),
         (
             "simulate:\n  hands: [icub]\n  objects: [brick]\n"
             "  custom: {brick: {shape: box, size: [0.02, 0.02, -0.01], mass: 0.1}}\n",
@@ -260,3 +269,87 @@ def test_simulate_rejects_bad_objects_in_one_line(small_map_run, section, messag
     result = CliRunner().invoke(app, ["run", str(config)])
     assert result.exit_code == 2 and message in result.output and "Traceback" not in result.output
     assert sorted(p.name for p in root.joinpath("run").iterdir()) == before
+
+
+@pytest.mark.parametrize(
+    ("successes", "trials", "low", "high"),
+    [(0, 10, 0.0, 0.2775), (10, 10, 0.7225, 1.0), (5, 10, 0.2366, 0.7634), (1, 10, 0.0179, 0.4042)],
+)
+def test_wilson_intervals_match_the_published_values(successes, trials, low, high):
+    from graspflow.sim.sweeps import wilson_interval
+
+    assert wilson_interval(successes, trials) == pytest.approx((low, high), abs=1e-4)
+
+
+def test_jitter_is_seeded_bounded_and_turns_about_the_object_axis(icub):
+    from graspflow.sim.sweeps import jitter_approach, jitter_rng
+
+    rotation, origin = side_approach(icub, CUBOID)
+    centre = np.array([0.0, 0.0, CUBOID.half_height()])
+    poses = []
+    for sample in range(20):
+        rng = jitter_rng(7, "icub", "cuboid", sample=sample)
+        turned, moved, shift, turn = jitter_approach(rotation, origin, CUBOID, rng, 0.0, 10.0)
+        np.testing.assert_allclose(turned @ turned.T, np.eye(3), atol=1e-12)
+        assert abs(turn) <= np.deg2rad(10.0) and np.all(shift == 0)
+        # a turn about the vertical axis keeps the palm's height and its distance from the axis
+        assert moved[2] == pytest.approx(origin[2])
+        assert np.linalg.norm((moved - centre)[:2]) == pytest.approx(np.linalg.norm((origin - centre)[:2]))
+        _, shifted, shift, _ = jitter_approach(
+            rotation, origin, CUBOID, jitter_rng(7, "icub", "cuboid", sample=sample), 0.005, 0.0
+        )
+        assert np.linalg.norm(shift) <= 0.005 and np.allclose(shifted - origin, shift)
+        poses.append(moved)
+    again = jitter_approach(rotation, origin, CUBOID, jitter_rng(7, "icub", "cuboid", sample=3), 0.0, 10.0)[1]
+    np.testing.assert_array_equal(again, poses[3])
+    assert len({tuple(p) for p in poses}) == 20
+
+
+def _sweep_config(**options):
+    from graspflow.sim.config import JitterOptions, SimulateConfig, SweepOptions
+
+    sweep = SweepOptions(mode="enveloping", jitter=JitterOptions(), **options)
+    return SimulateConfig(hands=["allegro"], objects=["cuboid"], modes=["enveloping"], sweeps=sweep)
+
+
+def test_the_same_grasp_holds_more_with_friction_and_never_more_with_mass(menagerie_root):
+    """One real grasp (Allegro, enveloping, the cuboid at its own mu 0.8 and 0.1 kg), pulled with the
+    object's friction at 0.3 to 1.2 and its mass at 0.05 to 0.2 kg: the weakest direction's slip force
+    never falls as the friction rises, nor rises with the mass."""
+    from graspflow.sim.run import grasp_grid
+    from graspflow.sim.sweeps import sweep_table
+
+    allegro = load_hand("allegro", menagerie_root=menagerie_root)
+    cfg = _sweep_config(friction=[0.3, 0.6, 0.9, 1.2], mass_kg=[0.05, 0.1, 0.2], during="pulls")
+    grasps = grasp_grid({"allegro": allegro}, cfg, None)
+    by_friction = grasps[grasps.sweep == "friction"].sort_values("mu")
+    by_mass = grasps[grasps.sweep == "mass_kg"].sort_values("mass_kg")
+    assert list(by_friction.mu) == [0.3, 0.6, 0.9, 1.2] and list(by_mass.mass_kg) == [0.05, 0.1, 0.2]
+    slip = by_friction.weakest_slip_n.to_numpy()
+    assert np.all(np.diff(slip) >= 0) and slip[-1] > slip[0], slip
+    assert np.all(np.diff(by_mass.weakest_slip_n.to_numpy()) <= 0), by_mass.weakest_slip_n.tolist()
+    sweeps = sweep_table(grasps)
+    assert len(sweeps) == 7 and (sweeps.trials == 1).all()
+    held = sweeps.set_index(["sweep", "value"]).success_rate
+    assert held[("friction", 1.2)] >= held[("friction", 0.3)]
+
+
+def test_the_same_seed_gives_the_same_grasps_and_dask_gives_joblib_s(icub):
+    from distributed import LocalCluster
+
+    from graspflow.config.executors import DaskExecutor
+    from graspflow.sim.config import JitterOptions, SimulateConfig
+    from graspflow.sim.run import HandSource, grasp_grid
+
+    jitter = JitterOptions(samples=2, position_m=0.004, angle_deg=6.0)
+    cfg = SimulateConfig(hands=["icub"], objects=["cylinder"], modes=["enveloping"], jitter=jitter)
+    first = grasp_grid({"icub": icub}, cfg, None, seed=4).drop(columns="wall_s")
+    again = grasp_grid({"icub": icub}, cfg, None, seed=4).drop(columns="wall_s")
+    other = grasp_grid({"icub": icub}, cfg, None, seed=5).drop(columns="wall_s")
+    assert first.equals(again) and len(first) == 2
+    assert not np.allclose(first.jitter_turn_deg, other.jitter_turn_deg)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        spread = cfg.model_copy(update={"executor": DaskExecutor(kind="dask", address=cluster.scheduler_address)})
+        sources = {"icub": HandSource("icub", None, None)}
+        on_dask = grasp_grid({"icub": icub}, spread, None, seed=4, sources=sources).drop(columns="wall_s")
+    assert on_dask.equals(first)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, PositiveFloat, PositiveInt, model_validator
 
+from graspflow.config.executors import Executor, JoblibExecutor
 from graspflow.config.types import StrictModel
 
 
@@ -70,16 +71,6 @@ class FilterConfig(StrictModel):
         return np.array(sd) ** 2
 
 
-class JoblibExecutor(StrictModel):
-    kind: Literal["joblib"] = "joblib"
-    workers: int = Field(2, ge=1)
-
-
-class DaskExecutor(StrictModel):
-    kind: Literal["dask"]
-    address: str = Field(description="scheduler address, e.g. tcp://10.0.0.5:8786")
-
-
 class FitConfig(StrictModel):
     layout: str = Field("lab27", description="built-in marker layout name or path to a layout YAML")
     reference_label: str | None = Field(
@@ -89,4 +80,4 @@ class FitConfig(StrictModel):
     keypoints: bool = Field(True, description="also fit ingested hand keypoints (ContactPose) to contactpose23")
     calibration: CalibrationSettings = CalibrationSettings()
     filter: FilterConfig = FilterConfig()
-    executor: Annotated[JoblibExecutor | DaskExecutor, Field(discriminator="kind")] = JoblibExecutor()
+    executor: Executor = JoblibExecutor()

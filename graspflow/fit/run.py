@@ -12,9 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from graspflow.config.executors import map_jobs
 from graspflow.errors import ConfigError, InputError
 from graspflow.fit.calibration import Calibration, calibrate, select_calibration_frames
-from graspflow.fit.config import DaskExecutor, FitConfig
+from graspflow.fit.config import FitConfig
 from graspflow.fit.tracking import TrialFit, fit_trial
 from graspflow.hand.joints import GABICCINI26
 from graspflow.hand.model import HandModel, KinematicTree, PointLayout, human_tree
@@ -64,21 +65,6 @@ def _fit_one(model: HandModel, positions: np.ndarray, rate: float, free, q_locke
 
         return fit_trial_ukf(model, positions, rate, free, q_locked, settings)
     return fit_trial(model, positions, rate, free, q_locked, settings)
-
-
-def _map(config: FitConfig, jobs: list[tuple], progress) -> list[TrialFit]:
-    if isinstance(config.executor, DaskExecutor):
-        from distributed import Client
-
-        with Client(config.executor.address, timeout="10s") as client:
-            futures = client.map(lambda job: _fit_one(*job), jobs, pure=False)
-            return [f.result() for f in progress(iter(futures))]
-    from joblib import Parallel, delayed
-
-    if config.executor.workers == 1:
-        return [_fit_one(*job) for job in progress(iter(jobs))]
-    runner = Parallel(n_jobs=config.executor.workers, return_as="generator", batch_size=1)
-    return list(progress(iter(runner(delayed(_fit_one)(*job) for job in jobs))))
 
 
 def fit_markers(
@@ -147,7 +133,7 @@ def fit_markers(
             # Keep only what the tables need: a group's full rows would copy every marker column.
             keys.append((subject, session, trial, rows[["frame", "time_s"]].copy()))
         # One subject at a time, so only its trials' marker arrays are held at once.
-        fits += _map(config, jobs, progress)
+        fits += map_jobs(config.executor, _fit_one, jobs, progress)
         jobs = []
     if not fits:
         raise InputError("no trials to fit (all are reference trials?)")

@@ -31,7 +31,7 @@ SECTION_TABLES: dict[str, dict[str, tuple[str, ...]]] = {
         "map": ("robot_synergies",),
         "simulate": ("grasps",),
     },
-    "seed002": {"decompose": ("temporal_rmse", "temporal_milestones"), "simulate": ("grasps",)},
+    "seed002": {"decompose": ("temporal_rmse", "temporal_milestones"), "simulate": ("grasps", "sweeps")},
     "seed003": {"decompose": ("multimodal_table1", "multimodal_table2")},
     "robots": {"map": ("retarget_errors", "robot_grasp_types")},
 }

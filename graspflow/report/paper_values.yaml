@@ -2,8 +2,8 @@
 # beside it. The seed texts have no page breaks: `location` gives the section, table or figure.
 #
 # An entry: seed, location, quantity, unit, ours (the artifact: stage, table, column, how rows reduce
-# to one number, a scale into the paper's unit), and values (each a `where` row filter, a value, and
-# optionally its own column). `reduce` is one of first, max, min, mean, median, sum, count, nunique.
+# to one number, a scale into the paper's unit, a `where` row filter shared by its values), and values
+# (each a `where` row filter added to the shared one, a value, and optionally its own column). `reduce` is one of first, max, min, mean, median, sum, count, nunique.
 
 - id: seed000_postures
   seed: "000"
@@ -67,8 +67,9 @@
   location: Sec. III-C, Table I
   quantity: grade of stability (Table II scale, 0-4)
   unit: ""
-  decimals: 0
-  ours: {stage: simulate, table: grasps, column: grade, reduce: first}
+  decimals: 1
+  # the Table I grid's trials (not the sweeps'), averaged over the approach's jitter samples
+  ours: {stage: simulate, table: grasps, column: grade, reduce: mean, where: {sweep: ""}}
   values:
     - {label: cuboid k=3, where: {hand: icub, object: cuboid, mode: policy, k: 3}, value: 4}
     - {label: cuboid k=2, where: {hand: icub, object: cuboid, mode: policy, k: 2}, value: 4}

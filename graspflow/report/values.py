@@ -164,7 +164,7 @@ def _entry(item: Any, where: str) -> PaperEntry:
                     stage=ours["stage"],
                     table=ours["table"],
                     column=row.get("column", ours["column"]),
-                    where=dict(row.get("where") or {}),
+                    where={**dict(ours.get("where") or {}), **dict(row.get("where") or {})},
                     reduce=reduce,
                     scale=float(ours.get("scale", 1.0)),
                 ),

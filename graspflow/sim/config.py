@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, PositiveFloat, PositiveInt, field_validator
+from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt, field_validator, model_validator
 
+from graspflow.config.executors import Executor, JoblibExecutor
 from graspflow.config.types import ResolvedPath, StrictModel
 from graspflow.robot.registry import known_hands
 from graspflow.sim.objects import CATALOGUE, SEED_002_OBJECTS
@@ -25,10 +26,46 @@ class PullOptions(StrictModel):
     max_force_n: PositiveFloat = Field(100.0, description="a grip that holds this gets it as its slip force")
 
 
+class JitterOptions(StrictModel):
+    """Seeded perturbations of the approach: a shift uniform in a ball, a turn about the object's vertical axis."""
+
+    samples: PositiveInt = Field(1, description="trials per setting; 1 with zero sizes: the nominal approach")
+    position_m: NonNegativeFloat = 0.0
+    angle_deg: NonNegativeFloat = 0.0
+
+
+class SweepOptions(StrictModel):
+    """One grasp repeated while one property of the object changes (seed 002's grasps, DexGraspBench's test)."""
+
+    hands: list[str] | None = Field(None, description="default: every simulated hand")
+    objects: list[str] = Field(["cuboid"], description="catalogue names or names in simulate.custom")
+    mode: Literal["enveloping", "policy"] = "policy"
+    k: PositiveInt = Field(2, description="the policy's primitives (mode policy)")
+    friction: list[float] = Field([0.3, 0.6, 0.9, 1.2], description="object frictions, each in (0, 2]")
+    mass_kg: list[PositiveFloat] = Field([], description="object masses")
+    during: Literal["trial", "pulls"] = Field(
+        "trial",
+        description="trial: the object has the value throughout; pulls: the grasp is made with the object's own "
+        "values and only the pulls see the swept one (the same grasp at another friction or mass)",
+    )
+    jitter: JitterOptions = JitterOptions(samples=3, position_m=0.005, angle_deg=5.0)
+
+    @field_validator("friction")
+    @classmethod
+    def _frictions(cls, values: list[float]) -> list[float]:
+        bad = [v for v in values if not 0 < v <= 2]
+        if bad:
+            raise ValueError(f"friction {bad[0]} is outside (0, 2]")
+        return values
+
+
 class SimulateConfig(StrictModel):
     hands: list[str] = Field(["shadow", "allegro", "leap", "icub", "rbo3"], description="hands of the registry")
     objects: list[str] = Field(list(SEED_002_OBJECTS), description="catalogue names or names in `custom`")
     custom: dict[str, ObjectEntry] = Field({}, description="objects of one's own (or new values for one)")
+    hand_objects: dict[str, list[str]] = Field(
+        {}, description="hand -> objects only that hand grasps, after the shared ones (seed 001 Fig. 7: rbo3)"
+    )
     friction: float | None = Field(None, description="one friction for every object (None: each its own)")
     modes: list[Literal["enveloping", "policy"]] = Field(
         ["policy", "enveloping"], description="seed 002 Table I: preshape by the policy, or enveloping only"
@@ -38,6 +75,9 @@ class SimulateConfig(StrictModel):
     clearance_m: PositiveFloat = Field(0.015, description="palm to object skin at the approach")
     force_scale: dict[str, PositiveFloat] = Field({}, description="hand -> the grade bands' scale (default 1)")
     pull: PullOptions = PullOptions()
+    jitter: JitterOptions = Field(JitterOptions(), description="approach perturbations of the Table I grid")
+    sweeps: SweepOptions | None = Field(None, description="friction and mass sweeps with success rates")
+    executor: Executor = Field(JoblibExecutor(workers=1), description="where trials run (one core: 1 worker)")
     menagerie_root: ResolvedPath | None = Field(None, description="as map's (else map's, else $MENAGERIE_ROOT)")
     models: dict[str, ResolvedPath] = Field({}, description="hand -> a model file used instead of Menagerie's")
 
@@ -49,6 +89,14 @@ class SimulateConfig(StrictModel):
             raise ValueError(f"unknown hand {unknown[0]!r} (known: {', '.join(known_hands())})")
         return hands
 
+    @model_validator(mode="after")
+    def _sweep_hands(self):
+        if self.sweeps is not None and self.sweeps.hands is not None:
+            stray = [h for h in self.sweeps.hands if h not in self.hands]
+            if stray:
+                raise ValueError(f"sweeps.hands: {stray[0]!r} is not one of simulate.hands")
+        return self
+
     @field_validator("friction")
     @classmethod
     def _friction(cls, friction: float | None) -> float | None:
@@ -56,23 +104,33 @@ class SimulateConfig(StrictModel):
             raise ValueError(f"friction {friction} is outside (0, 2]")
         return friction
 
-    def object_specs(self):
-        """The objects to grasp, checked (unknown names, bad sizes, masses or frictions: ConfigError)."""
+    def object_specs(self, hand: str | None = None):
+        """The objects to grasp (with ``hand``, that hand's: the shared ones, then its own), checked
+        (unknown names, bad sizes, masses or frictions: ConfigError)."""
+        from graspflow.errors import ConfigError
+
+        stray = sorted(set(self.hand_objects) - set(self.hands))
+        if stray:
+            raise ConfigError(f"simulate.hand_objects: {stray[0]!r} is not one of simulate.hands")
+        names = list(self.objects)
+        for extra in self.hand_objects.values() if hand is None else [self.hand_objects.get(hand, [])]:
+            names += [name for name in extra if name not in names]
+        return [self.object_spec(name) for name in names]
+
+    def object_spec(self, name: str):
+        """One object by name (``custom`` first, then the catalogue), with the config's friction, checked."""
+        from dataclasses import replace
+
         from graspflow.errors import ConfigError
         from graspflow.sim.objects import checked
         from graspflow.sim.scene import ObjectSpec
 
-        specs = []
-        for name in self.objects:
-            if name in self.custom:
-                entry = self.custom[name]
-                spec = ObjectSpec(name, entry.shape, tuple(entry.size), entry.mass, entry.friction)
-            elif name in CATALOGUE:
-                spec = CATALOGUE[name]
-            else:
-                known = ", ".join([*CATALOGUE, *self.custom])
-                raise ConfigError(f"simulate: unknown object {name!r} (known: {known})")
-            if self.friction is not None:
-                spec = ObjectSpec(spec.name, spec.shape, spec.size, spec.mass, self.friction)
-            specs.append(checked(spec))
-        return specs
+        if name in self.custom:
+            entry = self.custom[name]
+            spec = ObjectSpec(name, entry.shape, tuple(entry.size), entry.mass, entry.friction)
+        elif name in CATALOGUE:
+            spec = CATALOGUE[name]
+        else:
+            known = ", ".join([*CATALOGUE, *self.custom])
+            raise ConfigError(f"simulate: unknown object {name!r} (known: {known})")
+        return checked(spec if self.friction is None else replace(spec, friction=self.friction))

@@ -9,16 +9,23 @@ from graspflow.pipeline.contract import drawn_from
 from graspflow.plotting import pyplot
 
 
+def _grid(grasps: pd.DataFrame) -> pd.DataFrame:
+    """The Table I grid's trials (not the sweeps')."""
+    return grasps[grasps["sweep"] == ""] if "sweep" in grasps.columns else grasps
+
+
 def table_i(grasps: pd.DataFrame):
-    """Seed 002 Table I's analog: each hand's grade (0-4) per object and preshape mode."""
+    """Seed 002 Table I's analog: each hand's grade (0-4) per object and preshape mode (the mean over the
+    jitter samples when there are several)."""
     plt = pyplot()
+    grasps = _grid(grasps)
     hands = list(dict.fromkeys(grasps["hand"]))
     objects = list(dict.fromkeys(grasps["object"]))
     rows = list(dict.fromkeys(zip(grasps["mode"], grasps["k"], strict=True)))
     labels = [f"k = {k}" if mode == "policy" else "envelope only" for mode, k in rows]
     fig, axes = plt.subplots(1, len(hands), figsize=(2.2 + 0.45 * len(objects) * len(hands), 2.6), squeeze=False)
     for ax, hand in zip(axes[0], hands, strict=True):
-        mine = grasps[grasps["hand"] == hand].set_index(["mode", "k", "object"])["grade"]
+        mine = grasps[grasps["hand"] == hand].groupby(["mode", "k", "object"])["grade"].mean()
         grid = np.full((len(rows), len(objects)), np.nan)
         for r, (mode, k) in enumerate(rows):
             for c, obj in enumerate(objects):
@@ -28,7 +35,8 @@ def table_i(grasps: pd.DataFrame):
         for r in range(len(rows)):
             for c in range(len(objects)):
                 if np.isfinite(grid[r, c]):
-                    ax.text(c, r, f"{int(grid[r, c])}", ha="center", va="center", color="w", fontsize=7)
+                    label = f"{grid[r, c]:.0f}" if float(grid[r, c]).is_integer() else f"{grid[r, c]:.1f}"
+                    ax.text(c, r, label, ha="center", va="center", color="w", fontsize=7)
         ax.set_xticks(range(len(objects)), [o.replace("_", " ") for o in objects], rotation=60, ha="right", fontsize=6)
         ax.set_yticks(range(len(rows)), labels if ax is axes[0][0] else [""] * len(rows), fontsize=7)
         ax.set_title(hand, fontsize=8)
@@ -40,6 +48,7 @@ def table_i(grasps: pd.DataFrame):
 def slip_forces(grasps: pd.DataFrame):
     """The weakest direction's slip force of every lifted grasp, per hand."""
     plt = pyplot()
+    grasps = _grid(grasps)
     lifted = grasps[grasps["lifted"]]
     hands = list(dict.fromkeys(grasps["hand"]))
     fig, ax = plt.subplots(figsize=(5, 3))
@@ -54,7 +63,36 @@ def slip_forces(grasps: pd.DataFrame):
     return fig
 
 
+def sweep_curves(sweeps: pd.DataFrame, variable: str = "friction"):
+    """Per hand and object: the weakest slip force (median, and the range over the jitter samples) and the
+    success rate with its Wilson 95 % interval, against the swept friction (or mass)."""
+    rows = sweeps[sweeps["sweep"] == variable]
+    if rows.empty:
+        return None
+    plt = pyplot()
+    fig, (force_ax, rate_ax) = plt.subplots(1, 2, figsize=(8, 3.2))
+    for (hand, obj), curve in rows.groupby(["hand", "object"], sort=False):
+        x = curve["value"].to_numpy(float)
+        median = curve["weakest_slip_median_n"].to_numpy(float)
+        spread = [median - curve["weakest_slip_min_n"].to_numpy(float), curve["weakest_slip_max_n"] - median]
+        force_ax.errorbar(x, median, yerr=spread, marker="o", ms=3, capsize=2, label=f"{hand} {obj}")
+        rate = curve["success_rate"].to_numpy(float)
+        interval = [rate - curve["wilson_low"].to_numpy(float), curve["wilson_high"].to_numpy(float) - rate]
+        rate_ax.errorbar(x, rate, yerr=interval, marker="o", ms=3, capsize=2)
+    label = "object friction coefficient" if variable == "friction" else "object mass (kg)"
+    force_ax.set_xlabel(label)
+    force_ax.set_ylabel("weakest slip force (N)")
+    force_ax.legend(fontsize=7)
+    rate_ax.set_xlabel(label)
+    rate_ax.set_ylabel("success rate (Wilson 95 %)")
+    rate_ax.set_ylim(-0.05, 1.05)
+    fig.tight_layout()
+    return fig
+
+
 FIGURES = {
     "table_i": drawn_from("grasps")(table_i),
     "slip_forces": drawn_from("grasps")(slip_forces),
+    "slip_against_friction": drawn_from("sweeps")(sweep_curves),
+    "slip_against_mass": drawn_from("sweeps")(lambda sweeps: sweep_curves(sweeps, "mass_kg")),
 }

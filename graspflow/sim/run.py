@@ -4,19 +4,25 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from functools import cache
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from graspflow.config.executors import JoblibExecutor, map_jobs
 from graspflow.errors import InputError
 from graspflow.map.policies import takes_encoders
-from graspflow.robot.hand import RobotHand
-from graspflow.sim.config import SimulateConfig
+from graspflow.robot.hand import RobotHand, load_hand
+from graspflow.sim.config import JitterOptions, SimulateConfig
 from graspflow.sim.pull import DIRECTIONS, PullSettings
 from graspflow.sim.scene import ObjectSpec, build_scene, side_approach
+from graspflow.sim.sweeps import jitter_approach, jitter_rng
 from graspflow.sim.trial import TrialResult, TrialSettings, run_trial
 
 GRAVITY = 9.81
+DEXGRASPBENCH_FORCE_PER_KG = 10.0  # N per kg of object: its test force along each axis
 
 
 def policy_preshape(policies: pd.DataFrame, hand: RobotHand, name: str, obj: str, k: int) -> np.ndarray:
@@ -42,19 +48,58 @@ def failure(result: TrialResult) -> str:
     return "not lifted"
 
 
-def trial_row(name: str, obj: ObjectSpec, mode: str, k: int, result: TrialResult, seconds: float) -> dict:
+@dataclass(frozen=True)
+class TrialJob:
+    """One trial to run: the hand (by name, as a worker loads it), the object, the preshape, the approach."""
+
+    hand: str
+    obj: ObjectSpec
+    mode: str
+    k: int
+    preshape: np.ndarray
+    rotation: np.ndarray
+    origin: np.ndarray
+    sample: int = 0  # the jitter sample
+    shift_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    turn_rad: float = 0.0
+    sweep: str = ""  # "" for the Table I grid, else the swept variable: friction or mass_kg
+    grasped: ObjectSpec | None = None  # the object as grasped, when only the pulls see ``obj``'s values
+
+
+@dataclass(frozen=True)
+class HandSource:
+    """Where a worker process finds a hand (the RobotHand itself holds an MjSpec, which does not pickle)."""
+
+    name: str
+    path: Path | None
+    menagerie_root: Path | None
+
+
+@cache
+def _worker_hand(source: HandSource) -> RobotHand:
+    return load_hand(source.name, path=source.path, menagerie_root=source.menagerie_root)
+
+
+def trial_row(job: TrialJob, result: TrialResult, seconds: float) -> dict:
+    obj = job.obj
     row = {
-        "hand": name,
+        "hand": job.hand,
         "object": obj.name,
-        "mode": mode,
-        "k": k,
+        "mode": job.mode,
+        "k": job.k,
         "mu": obj.friction,
         "mass_kg": obj.mass,
+        "sweep": job.sweep,
+        "jitter": job.sample,
+        "jitter_shift_m": float(np.linalg.norm(job.shift_m)),
+        "jitter_turn_deg": float(np.rad2deg(job.turn_rad)),
         "lifted": result.lifted,
         "rise_m": result.rise_m,
         "grade": result.grade,
         "weakest_slip_n": result.weakest_n,
         "weakest_over_weight": result.weakest_n / (obj.mass * GRAVITY),
+        # DexGraspBench's test on the pull ramp: the grip holds 10 m N (m in kg) in all six directions
+        "success": bool(result.lifted and result.weakest_n >= DEXGRASPBENCH_FORCE_PER_KG * obj.mass),
         "enveloping_success": None if result.enveloping is None else result.enveloping.success,
         "stationary_joints": None if result.enveloping is None else result.enveloping.stationary,
         "stationary_needed": None if result.enveloping is None else result.enveloping.needed,
@@ -73,33 +118,101 @@ def trial_row(name: str, obj: ObjectSpec, mode: str, k: int, result: TrialResult
     return row
 
 
+def run_job(job: TrialJob, hand: RobotHand | HandSource, settings: TrialSettings) -> dict:
+    """One trial's row; a worker process passes a HandSource and loads the hand once."""
+    hand = _worker_hand(hand) if isinstance(hand, HandSource) else hand
+    grasped = job.obj
+    if job.grasped is not None:
+        grasped, settings = job.grasped, replace(settings, pull_mu=job.obj.friction, pull_mass_kg=job.obj.mass)
+    begin = time.perf_counter()
+    result = run_trial(build_scene(hand, grasped, job.rotation, job.origin), hand, job.preshape, settings)
+    return trial_row(job, result, time.perf_counter() - begin)
+
+
+def _jobs_for(
+    name: str,
+    hand: RobotHand,
+    obj: ObjectSpec,
+    modes: list[tuple[str, int]],
+    preshapes: Mapping[int, np.ndarray],
+    cfg: SimulateConfig,
+    jitter: JitterOptions,
+    seed: int,
+    sweep: str = "",
+    grasped: ObjectSpec | None = None,
+) -> list[TrialJob]:
+    rotation, origin = side_approach(hand, grasped or obj, cfg.clearance_m)
+    jobs = []
+    for mode, k in modes:
+        preshape = hand.rest if mode == "enveloping" else preshapes[k]
+        for sample in range(jitter.samples):
+            pose, shift, turn = (rotation, origin), np.zeros(3), 0.0
+            if jitter.position_m > 0 or jitter.angle_deg > 0:
+                # the same samples at every value of a sweep: each jittered grasp is compared with itself
+                rng = jitter_rng(seed, name, obj.name, mode, str(k), sweep, sample=sample)
+                *pose, shift, turn = jitter_approach(rotation, origin, obj, rng, jitter.position_m, jitter.angle_deg)
+            jobs.append(TrialJob(name, obj, mode, k, preshape, *pose, sample, tuple(shift), turn, sweep, grasped))
+    return jobs
+
+
+def trial_jobs(
+    hands: Mapping[str, RobotHand], cfg: SimulateConfig, policies: pd.DataFrame | None, seed: int = 0
+) -> list[TrialJob]:
+    """The Table I grid (every hand, object and mode, each policy k and enveloping only, times the jitter
+    samples), then the sweeps (one grasp per hand and object while the object's friction or mass changes)."""
+    needs_policy = "policy" in cfg.modes or (cfg.sweeps is not None and cfg.sweeps.mode == "policy")
+    if needs_policy and policies is None:
+        raise InputError("simulate: mode policy needs map's robot_policies", hint="run the map stage with policies")
+    modes = [("policy", k) for k in cfg.policy_k] * ("policy" in cfg.modes) + [("enveloping", 0)] * (
+        "enveloping" in cfg.modes
+    )
+    jobs = []
+    for name, hand in hands.items():
+        wanted = {k for mode, k in modes if mode == "policy"}
+        if cfg.sweeps is not None and cfg.sweeps.mode == "policy":
+            wanted.add(cfg.sweeps.k)
+        preshapes = {k: policy_preshape(policies, hand, name, cfg.policy_object, k) for k in sorted(wanted)}
+        for obj in cfg.object_specs(name):
+            jobs += _jobs_for(name, hand, obj, modes, preshapes, cfg, cfg.jitter, seed)
+        sweeps = cfg.sweeps
+        if sweeps is None or (sweeps.hands is not None and name not in sweeps.hands):
+            continue
+        mode = [(sweeps.mode, sweeps.k if sweeps.mode == "policy" else 0)]
+        for base in (cfg.object_spec(o) for o in sweeps.objects):
+            grasped = base if sweeps.during == "pulls" else None
+            for friction in sweeps.friction:
+                obj = replace(base, friction=friction)
+                jobs += _jobs_for(name, hand, obj, mode, preshapes, cfg, sweeps.jitter, seed, "friction", grasped)
+            for mass in sweeps.mass_kg:
+                obj = replace(base, mass=mass)
+                jobs += _jobs_for(name, hand, obj, mode, preshapes, cfg, sweeps.jitter, seed, "mass_kg", grasped)
+    return jobs
+
+
 def grasp_grid(
     hands: Mapping[str, RobotHand],
     cfg: SimulateConfig,
     policies: pd.DataFrame | None,
     progress: Callable | None = None,
+    seed: int = 0,
+    sources: Mapping[str, HandSource] | None = None,
 ) -> pd.DataFrame:
-    """One trial per hand, object and mode (each policy k, and enveloping only), in that order;
-    ``progress(description, total)`` makes the progress bar."""
-    objects = cfg.object_specs()
-    if "policy" in cfg.modes and policies is None:
-        raise InputError("simulate: mode policy needs map's robot_policies", hint="run the map stage with policies")
-    work = []
-    for name, hand in hands.items():
-        for obj in objects:
-            if "policy" in cfg.modes:
-                work += [(name, hand, obj, "policy", k) for k in cfg.policy_k]
-            if "enveloping" in cfg.modes:
-                work.append((name, hand, obj, "enveloping", 0))
-    rows = []
-    for name, hand, obj, mode, k in progress("grasp trials", len(work))(work) if progress else work:
-        preshape = hand.rest if mode == "enveloping" else policy_preshape(policies, hand, name, cfg.policy_object, k)
-        rotation, origin = side_approach(hand, obj, cfg.clearance_m)
-        settings = TrialSettings(
-            force_scale=cfg.force_scale.get(name, 1.0),
-            pull=PullSettings(rate_n_per_s=cfg.pull.rate_n_per_s, max_force_n=cfg.pull.max_force_n),
+    """Every trial of :func:`trial_jobs`, in that order, on the config's executor (``sources`` tell worker
+    processes where the hands are); ``progress(description, total)`` makes the progress bar."""
+    jobs = trial_jobs(hands, cfg, policies, seed)
+    in_process = isinstance(cfg.executor, JoblibExecutor) and cfg.executor.workers == 1
+    if not in_process and sources is None:
+        raise ValueError("grasp_grid: workers need the hands' sources")
+    work = [
+        (
+            job,
+            hands[job.hand] if in_process else sources[job.hand],
+            TrialSettings(
+                force_scale=cfg.force_scale.get(job.hand, 1.0),
+                pull=PullSettings(rate_n_per_s=cfg.pull.rate_n_per_s, max_force_n=cfg.pull.max_force_n),
+            ),
         )
-        begin = time.perf_counter()
-        result = run_trial(build_scene(hand, obj, rotation, origin), hand, preshape, settings)
-        rows.append(trial_row(name, obj, mode, k, result, time.perf_counter() - begin))
-    return pd.DataFrame(rows)
+        for job in jobs
+    ]
+    bar = progress("grasp trials", len(work)) if progress else (lambda items: items)
+    return pd.DataFrame(map_jobs(cfg.executor, run_job, work, bar))

@@ -28,6 +28,9 @@ class TrialSettings:
     force_scale: float = 1.0  # the grade bands' scale for this hand
     pull: PullSettings = field(default_factory=PullSettings)
     envelope: EnvelopeSettings | None = field(default_factory=EnvelopeSettings)  # None: preshape only
+    # The object's friction and mass during the pulls (None: its own): the same grasp at other values.
+    pull_mu: float | None = None
+    pull_mass_kg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,16 @@ def contact_quality(scene: Scene, data: mujoco.MjData, mu: float) -> float:
     points, normals, _ = hand_contacts(scene, data)
     frame = data.xmat[scene.object_body].reshape(3, 3)
     return q1(points, normals, mu, data.xipos[scene.object_body], frame=frame)
+
+
+def _set_object_for_pulls(model: mujoco.MjModel, body: int, mu: float | None, mass_kg: float | None) -> None:
+    """Give the object another sliding friction (all its geoms) or mass (inertia scaled with it)."""
+    if mu is not None:
+        first = model.body_geomadr[body]
+        model.geom_friction[first : first + model.body_geomnum[body], 0] = mu
+    if mass_kg is not None:
+        model.body_inertia[body] *= mass_kg / model.body_mass[body]
+        model.body_mass[body] = mass_kg
 
 
 def run_trial(
@@ -128,6 +141,8 @@ def run_trial(
     contacts, penetration = len(depths), float(depths.max(initial=0.0))
     pulls: list[PullResult] = []
     if lifted:
+        _set_object_for_pulls(model, scene.object_body, settings.pull_mu, settings.pull_mass_kg)
+        mujoco.mj_forward(model, data)
         lifted_state = mujoco.MjData(model)
         mujoco.mj_copyData(lifted_state, model, data)
         for direction in DIRECTIONS:

@@ -87,10 +87,14 @@ def build(inputs: SectionInputs) -> Section:
                 "simulate",
                 "grasps",
                 ["hand", "object", "mode", "k"],
-                [Column("grade", "grade", 0), Column("weakest_slip_n", "weakest slip force (N)", 1)],
-                "Fig. 7's objects grasped in MuJoCo",
+                [
+                    Column("grade", "grade (mean)", 1, reduce="mean"),
+                    Column("lifted", "lifted (%)", 0, 100, reduce="mean"),
+                    Column("weakest_slip_n", "weakest slip force, median (N)", 1, reduce="median"),
+                ],
+                "Fig. 7's objects grasped in MuJoCo (over the approach's jitter samples)",
                 rows=[
-                    dict(zip(("hand", "object", "mode", "k"), key, strict=True))
+                    {**dict(zip(("hand", "object", "mode", "k"), key, strict=True)), "sweep": ""}
                     for key in grasps[grasps["object"].isin(SEED_001_OBJECTS)][["hand", "object", "mode", "k"]]
                     .drop_duplicates()
                     .itertuples(index=False)

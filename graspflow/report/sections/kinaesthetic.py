@@ -52,9 +52,38 @@ def build(inputs: SectionInputs) -> Section:
             "simulate",
             {
                 "figures/table_i.png": "Table I analog: grades per hand, object and preshape",
-                "figures/slip_forces.png": "Slip force per direction",
+                "figures/slip_forces.png": "The weakest direction's slip force of every lifted grasp",
             },
         )
+        if artifacts.has("simulate", "sweeps"):
+            section.artifacts += artifacts.tables_used("simulate", "sweeps")
+            section.tables.append(
+                artifact_table(
+                    artifacts,
+                    "simulate",
+                    "sweeps",
+                    ["hand", "object", "sweep", "value"],
+                    [
+                        Column("trials", "trials", 0),
+                        Column("successes", "held", 0),
+                        Column("success_rate", "success (%)", 0, 100),
+                        Column("wilson_low", "Wilson 95 % low (%)", 0, 100),
+                        Column("wilson_high", "Wilson 95 % high (%)", 0, 100),
+                        Column("weakest_slip_median_n", "weakest slip, median (N)", 1),
+                    ],
+                    "Sweeps: one grasp repeated with a jittered approach while the object's friction (or mass) "
+                    "changes; success is DexGraspBench's test (lifted, and 10 m N held in all six directions)",
+                )
+            )
+            section.figures += artifacts.figures(
+                "simulate",
+                {
+                    "figures/slip_against_friction.png": "Slip force and success rate against friction",
+                    "figures/slip_against_mass.png": "Slip force and success rate against mass",
+                },
+            )
+        else:
+            section.missing.append("no friction or mass sweeps: set simulate.sweeps to run them")
     section.discussion.append(
         "The lab's demonstrations are generated from smooth closing profiles, so two or three primitives leave less "
         "error than on the real robot. The grasp trials differ from the paper's in kind: MuJoCo primitives with "
@@ -86,15 +115,29 @@ def rmse_by_primitives(artifacts: RunArtifacts, caption: str) -> ReportTable:
 
 
 def _table_i(inputs: SectionInputs) -> ReportTable:
-    """Grades per object and preshape (rows) and hand (columns), as Table I's grade column."""
+    """Grades per object and preshape (rows) and hand (columns), as Table I's grade column (the mean over
+    the approach's jitter samples), with the paper's iCub grade where Table I could be read."""
     grasps = inputs.artifacts.table("simulate", "grasps")
-    hands = list(dict.fromkeys(grasps["hand"]))
+    grid = grasps[grasps["sweep"] == ""]
+    decimals = 0 if grid["jitter"].max() == 0 else 1
+    hands = list(dict.fromkeys(grid["hand"]))
+    paper = {
+        (value.ours.where["object"], value.ours.where["mode"], int(value.ours.where.get("k", 0))): value
+        for value in inputs.paper["seed002_table1_grades"].values
+    }
     rows = []
-    for (obj, mode, k), _ in grasps.groupby(["object", "mode", "k"], sort=False):
+    for (obj, mode, k), _ in grid.groupby(["object", "mode", "k"], sort=False):
         preshape = f"k = {k}" if mode == "policy" else "enveloping only"
         cells = [Cell(obj.replace("_", " ")), Cell(preshape)]
+        known = paper.get((obj, mode, int(k)))
+        cells.append(Cell.number(known.value, 0, paper=known.id) if known is not None else Cell("-"))
         for hand in hands:
-            ref = Ref("simulate", "grasps", "grade", {"hand": hand, "object": obj, "mode": mode, "k": k})
-            cells.append(Cell.number(inputs.artifacts.value(ref), 0, ref=ref))
+            where = {"hand": hand, "object": obj, "mode": mode, "k": k, "sweep": ""}
+            ref = Ref("simulate", "grasps", "grade", where, "mean")
+            cells.append(Cell.number(inputs.artifacts.value(ref), decimals, ref=ref))
         rows.append(cells)
-    return ReportTable("Table I analog: grade of stability per hand (0-4)", ["object", "preshape", *hands], rows)
+    return ReportTable(
+        "Table I analog: grade of stability per hand (0-4), beside the paper's iCub grade where it could be read",
+        ["object", "preshape", "paper (iCub)", *hands],
+        rows,
+    )
