@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from graspflow.io.artifacts import PARQUET_SUFFIX, read_table
@@ -23,6 +24,7 @@ class RunArtifacts:
         self.root = Path(root)
         self.record = cache(self._record)
         self.table = cache(self._table)
+        self._text: dict[tuple[str, str, str], np.ndarray] = {}
 
     def _record(self, stage: str) -> dict | None:
         folder = self.folders.get(stage)
@@ -50,7 +52,16 @@ class RunArtifacts:
 
     def value(self, ref: Ref) -> float:
         frame = self.table(ref.stage, ref.table)
-        return float("nan") if frame is None else ref.evaluate(frame)
+        if frame is None:
+            return float("nan")
+
+        def text(column: str) -> np.ndarray:  # a column as text, converted once per report
+            key = (ref.stage, ref.table, column)
+            if key not in self._text:
+                self._text[key] = frame[column].astype(str).to_numpy()
+            return self._text[key]
+
+        return ref.evaluate(frame, text)
 
     def display(self, stage: str, relative: str) -> str:
         path = self.folders[stage] / relative

@@ -8,7 +8,7 @@ number the report prints from the artifacts alone.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -38,12 +38,15 @@ class Ref:
     scale: float = 1.0
     bound: float | None = None
 
-    def evaluate(self, frame: pd.DataFrame) -> float:
-        """The value in ``frame`` (the table), NaN when no row matches; ``first`` wants exactly one row."""
+    def evaluate(self, frame: pd.DataFrame, text: Callable[[str], np.ndarray] | None = None) -> float:
+        """The value in ``frame`` (the table), NaN when no row matches; ``first`` wants exactly one row.
+        ``text(column)`` gives a column as text (a reader of many values caches it)."""
         if self.column not in frame.columns:
             raise ConfigError(f"{self.stage}/{self.table}: no column {self.column!r} (named by the report)")
-        rows = select_rows(frame, self.where)
-        values = rows[self.column]
+        values = frame[self.column]
+        keep = row_mask(frame, self.where, text)
+        if keep is not None:
+            values = values[keep]
         if self.reduce == "count":
             return float(len(values))
         if self.reduce == "nunique":
@@ -74,14 +77,20 @@ class Ref:
         }
 
 
-def select_rows(frame: pd.DataFrame, where: Mapping[str, Any]) -> pd.DataFrame:
-    """Rows whose columns equal ``where``'s values (compared as text, so that YAML's 3 matches "3")."""
+def row_mask(
+    frame: pd.DataFrame, where: Mapping[str, Any], text: Callable[[str], np.ndarray] | None = None
+) -> np.ndarray | None:
+    """Rows whose columns equal ``where``'s values, compared as text (so that YAML's 3 matches "3");
+    None when ``where`` is empty (every row)."""
+    if not where:
+        return None
+    text = text or (lambda column: frame[column].astype(str).to_numpy())
     keep = np.ones(len(frame), dtype=bool)
     for column, wanted in where.items():
         if column not in frame.columns:
-            return frame.iloc[0:0]
-        keep &= frame[column].astype(str).to_numpy() == str(wanted)
-    return frame[keep]
+            return np.zeros(len(frame), dtype=bool)
+        keep &= text(column) == str(wanted)
+    return keep
 
 
 def _plain(value: Any) -> Any:

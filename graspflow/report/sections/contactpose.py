@@ -65,12 +65,12 @@ def build(inputs: SectionInputs) -> Section:
                 "robot_synergies",
                 ["component", "joint"],
                 [
-                    Column("mean", "mean", 3),
-                    Column("minus_c", "mean - c PC", 3),
-                    Column("plus_c", "mean + c PC", 3),
+                    Column("mean", "mean (rad)", 3),
+                    Column("minus_c", "mean - c PC (rad)", 3),
+                    Column("plus_c", "mean + c PC (rad)", 3),
                 ],
                 "The RBO Hand 3 approximation driven by PC1 and PC2 of the run's synergies through seed 001's "
-                "normalisation (joint method; one segment per finger shown, the others are equal)",
+                "normalisation (joint method): segment angles, one segment per finger shown (the others are equal)",
                 rows=[
                     {"hand": "rbo3", "method": "joint", "component": c, "joint": joint}
                     for c in (1, 2)
