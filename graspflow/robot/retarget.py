@@ -230,7 +230,14 @@ class TipSolver:
                 gradient = gradient + mu * (zb - anchor)
                 hessian = hessian + mu * blocks.eye
             step = blocks.steps(hessian, gradient, damping, zb)
+            # settled already: the Gauss-Newton model of the next step promises less than the settle
+            # fraction (a warm-started frame after its first step), so its tips need not be evaluated
+            promised = -np.sum(step * (gradient + 0.5 * (hessian @ step[..., None])[..., 0]), axis=2)
+            done |= promised <= opts.settle * cost
             step[done] = 0.0
+            moving = np.flatnonzero(~done.all(axis=1))
+            if not len(moving):
+                break
             trial = np.clip(zb + step, blocks.lower, blocks.upper) * blocks.real
             trial_z = z.copy()
             trial_z[:, blocks.coordinates] = trial[:, blocks.real]
