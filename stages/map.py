@@ -26,19 +26,26 @@ from graspflow.pipeline.contract import FileInput, Input, Outputs, Stage, StageC
 from graspflow.postures.joints import recorded_joints
 from graspflow.robot.hand import load_hand
 from graspflow.robot.human import HumanHand
-from graspflow.robot.registry import hand_spec, locate_model
+from graspflow.robot.registry import LEFT, hand_spec, locate_model
 from stages.common import joint_angles_input, single_stage_app
 
 POLICY_TABLES = ("temporal_primitives", "temporal_milestones", "temporal_policy")
 RENDERED = "renders/human_beside_robot.png"
 
 
+def _left_models(cfg: MapConfig) -> dict[str, str]:
+    """hand -> its left model's name, for the hands whose left keypoint grasps go to a left model."""
+    if cfg.keypoints is None:
+        return {}
+    return {name: f"{name}{LEFT}" for name in cfg.hands if hand_spec(name).left is not None}
+
+
 def _model_files(config) -> list[Input]:
     """Each hand's model file, hashed like any input (a hand graspflow builds is part of its code)."""
     cfg = config.map
+    names = [*cfg.hands, *(n for n in _left_models(cfg).values() if n not in cfg.hands)]
     files = [
-        locate_model(hand_spec(name), path=cfg.models.get(name), menagerie_root=cfg.menagerie_root)
-        for name in cfg.hands
+        locate_model(hand_spec(name), path=cfg.models.get(name), menagerie_root=cfg.menagerie_root) for name in names
     ]
     return [FileInput(file) for file in files if file is not None]
 
@@ -86,7 +93,12 @@ def run(ctx: StageContext) -> StageResult:
         name: Retargeter(load_hand(name, path=cfg.models.get(name), menagerie_root=cfg.menagerie_root), cfg)
         for name in cfg.hands
     }
-    scales = {name: r.hand.scale for name, r in retargeters.items()}
+    left_models = {
+        name: retargeters.get(left)
+        or Retargeter(load_hand(left, path=cfg.models.get(left), menagerie_root=cfg.menagerie_root), cfg)
+        for name, left in _left_models(cfg).items()
+    }
+    scales = {r.hand.name: r.hand.scale for r in [*retargeters.values(), *left_models.values()]}
     robot_postures, notes = map_postures(
         postures,
         joints,
@@ -104,7 +116,7 @@ def run(ctx: StageContext) -> StageResult:
     if cfg.keypoints is not None and ctx.has("ingest", "keypoints"):
         grasps = keypoint_grasps(ctx.read("ingest", "keypoints"), trials, cfg.keypoints.max_grasps)
         fitted = ctx.read("fit", "keypoint_angles") if ctx.has("fit", "keypoint_angles") else None
-        from_keypoints, keypoint_notes = map_keypoint_postures(grasps, fitted, retargeters, cfg.methods)
+        from_keypoints, keypoint_notes = map_keypoint_postures(grasps, fitted, retargeters, cfg.methods, left_models)
         robot_postures = pd.concat([robot_postures, from_keypoints], ignore_index=True)
         notes += keypoint_notes
     errors = retarget_errors(robot_postures, scales)
@@ -153,7 +165,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="map",
-    code_version="6",
+    code_version="7",
     section=MapConfig,
     reads=reads,
     writes=Outputs(tables=MAP_TABLES, files=(RENDERED,)),

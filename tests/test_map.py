@@ -137,7 +137,7 @@ def test_position_beats_the_joint_table(hands):
 
 
 def test_unknown_hand_lists_the_known_ones():
-    with pytest.raises(ConfigError, match="known: allegro, icub, leap, rbo3, shadow"):
+    with pytest.raises(ConfigError, match="known: allegro, allegro_left, icub, leap, rbo3, shadow, shadow_left"):
         hand_spec("robonaut")
     with pytest.raises(ValueError, match="unknown hand 'robonaut'"):
         MapConfig(hands=["robonaut"])
@@ -195,7 +195,10 @@ def test_retarget_errors_count_kept_pinches():
 @pytest.mark.parametrize(
     ("section", "message"),
     [
-        ("map: {hands: [robonaut]}", "unknown hand 'robonaut' (known: allegro, icub, leap, rbo3, shadow)"),
+        (
+            "map: {hands: [robonaut]}",
+            "unknown hand 'robonaut' (known: allegro, allegro_left, icub, leap, rbo3, shadow, shadow_left)",
+        ),
         ("map: {methods: [telepathy]}", "map.methods"),
     ],
 )
@@ -305,3 +308,48 @@ def test_a_missing_hand_model_stops_only_the_stages_that_need_it(small_map_run, 
     assert upstream.exit_code == 0 and "decompose: up to date" in upstream.output
     whole = CliRunner().invoke(app, ["run", str(bad)])
     assert whole.exit_code == 2 and "MENAGERIE_ROOT" in whole.output and "Traceback" not in whole.output
+
+
+@pytest.mark.parametrize("name", ["allegro", "shadow"])
+def test_a_left_model_is_the_mirror_of_its_right_one(menagerie_root, name):
+    """The registry's left hands: names renamed, palm frame mirrored, the joints that turn the other way
+    negated. In human palm coordinates (a left hand's own mirrored frame) the left model's fingertips at the
+    mirrored posture are the right model's: exactly for the Allegro; for the Shadow within 3 mm (its left
+    model keeps the right distal meshes, whose pads sit off the finger's mid-plane), which is why left hands
+    go onto a left model where one exists. Tips retargeted onto the left Allegro give the right one's joint
+    values."""
+    from graspflow.map.config import MapConfig
+    from graspflow.map.run import Retargeter
+    from graspflow.robot.registry import hand_spec
+
+    right, left = (
+        load_hand(name, menagerie_root=menagerie_root),
+        load_hand(f"{name}_left", menagerie_root=menagerie_root),
+    )
+    mirror = hand_spec(name).left
+    renamed = [
+        next((new + j[len(old) :] for old, new in mirror.rename.items() if j.startswith(old)), j) for j in right.joints
+    ]
+    order = [left.joints.index(j) for j in renamed]
+    sign = np.array([-1.0 if j in mirror.negate else 1.0 for j in renamed])
+    assert left.spec.palm.side == "left" and np.linalg.det(left.alignment.rotation) == pytest.approx(-1.0)
+    assert left.scale == pytest.approx(right.scale, rel=1e-12)
+    rng = np.random.default_rng(3)
+    postures = rng.uniform(right.lower, right.upper, size=(40, len(right.joints)))
+    mirrored = np.zeros_like(postures)
+    mirrored[:, order] = postures * sign
+    gaps = np.array(
+        [
+            np.linalg.norm(right.alignment.to_human(right.tips(q)) - left.alignment.to_human(left.tips(m)), axis=1)
+            for q, m in zip(postures, mirrored, strict=True)
+        ]
+    )
+    if name == "allegro":
+        assert gaps.max() < 1e-9
+    else:
+        assert 1e-4 < gaps.max() < 0.003
+    if name == "allegro":
+        tips = np.array([right.alignment.to_human(right.tips(q)) / right.scale for q in postures[:10]])
+        on_right, _ = Retargeter(right, MapConfig()).map("position", np.zeros((10, 0)), (), tips)
+        on_left, _ = Retargeter(left, MapConfig()).map("position", np.zeros((10, 0)), (), tips)
+        np.testing.assert_allclose(on_left[:, order] * sign, on_right, atol=1e-6)

@@ -79,7 +79,7 @@ def test_every_icub_file_has_nine_joints_per_slice(shared_data):
         assert grasp.taxels.shape == (n_slices, 5, 12)
 
 
-def test_ingest_stage_on_all_real_recordings(shared_data, tmp_path, runner):
+def test_ingest_stage_on_all_real_recordings(shared_data, menagerie_root, tmp_path, runner):
     config = tmp_path / "real.yaml"
     config.write_text(f"""
 run_dir: {tmp_path / "run"}
@@ -106,6 +106,23 @@ ingest:
     tips = keypoint_palm_tips(grasps)
     assert np.all(tips[:, 4, 1] < tips[:, 1, 1])
     assert np.all((np.linalg.norm(tips[:, 2], axis=1) > 0.08) & (np.linalg.norm(tips[:, 2], axis=1) < 0.22))
+    # the real left hands onto the left Allegro equal them mirrored onto the right one (spread negated)
+    from graspflow.map.keypoints import keypoint_grasps, map_keypoint_postures
+
+    real = keypoint_grasps(keypoints, read_table(out / "trials.parquet"), None)
+    right, left = (
+        Retargeter(load_hand(n, menagerie_root=menagerie_root), MapConfig()) for n in ("allegro", "allegro_left")
+    )
+    both, _ = map_keypoint_postures(real, None, {"allegro": right}, ["position"], {"allegro": left})
+    mirrored, _ = map_keypoint_postures(real, None, {"allegro": right}, ["position"])
+    on_left = both[both.hand == "allegro_left"].sort_values(["subject", "session", "trial"])
+    assert len(on_left) == int((real.side == "left").sum()) >= 1
+    assert set(both[both.hand == "allegro"].side) == {"right"}
+    same = mirrored[mirrored.side == "left"].sort_values(["subject", "session", "trial"])
+    flip = np.array([-1.0 if j.endswith("j0") and not j.startswith("th") else 1.0 for j in left.hand.joints])
+    columns = [f"q_{j}" for j in left.hand.joints]
+    np.testing.assert_allclose(on_left[columns].to_numpy() * flip, same[columns].to_numpy(), atol=1e-6)
+    np.testing.assert_allclose(on_left.tip_error_mean_m, same.tip_error_mean_m, atol=1e-9)
     angles = read_table(out / "joint_angles.parquet")
     assert list(angles.columns[5:]) == list(ICUB9)
     assert np.nanmax(np.abs(angles[list(ICUB9)].to_numpy())) < np.pi  # degrees became radians

@@ -148,6 +148,21 @@ def test_the_allegro_envelops_and_lifts_the_cuboid(menagerie_root):
     assert 5.0 < result.weakest_n < 100.0 and result.q1 > 0
 
 
+def test_the_left_allegro_is_placed_and_lifts_the_cuboid_too(menagerie_root):
+    """A left model's palm frame is mirrored: the hand base still gets a proper rotation, with the palm's
+    distal and dorsal axes where the approach wants them, and the left hand lifts the cuboid."""
+    from graspflow.sim.scene import hand_base_pose
+
+    left = load_hand("allegro_left", menagerie_root=menagerie_root)
+    rotation, origin = side_approach(left, CUBOID)
+    _, base = hand_base_pose(left, rotation, origin)
+    assert np.linalg.det(base) == pytest.approx(1.0) and np.allclose(base @ base.T, np.eye(3))
+    placed = base @ left.alignment.rotation  # the hand's palm axes in the world
+    np.testing.assert_allclose(placed[:, [0, 2]], rotation[:, [0, 2]], atol=1e-12)
+    result = run_trial(build_scene(left, CUBOID, rotation, origin), left, left.rest, TrialSettings())
+    assert result.lifted and result.grade >= 1 and result.contacts >= 3
+
+
 def test_q1_of_the_unit_wrenches_is_one_over_root_six():
     from graspflow.sim.quality import hull_margin
 

@@ -2,9 +2,10 @@
 
 The palm frame of a keypoint hand follows docs/hand_conventions.md: origin at the wrist keypoint, x
 towards the middle finger's MCP (keypoint 9), y the part of the index MCP's offset (keypoint 5) across
-that line (radial), z dorsal. A left hand's frame is the mirror image (z = y x x instead of x x y), so
-that its tips come out as the mirrored right hand's and go onto the right-hand models, whose joint
-values a mirrored left model shares. The tips are OpenPose keypoints 4, 8, 12, 16 and 20.
+that line (radial), z dorsal. A left hand's frame is the mirror image (z = y x x instead of x x y). Its
+tips go onto the hand's left model where the registry has one (``<hand>_left``, whose palm frame is
+mirrored the same way), else onto the right model: a mirrored left model's joint values. The tips are
+OpenPose keypoints 4, 8, 12, 16 and 20.
 """
 
 from __future__ import annotations
@@ -68,12 +69,22 @@ def map_keypoint_postures(
     angles: pd.DataFrame | None,
     retargeters: Mapping[str, Retargeter],
     methods: list[str],
+    left_models: Mapping[str, Retargeter] | None = None,
 ) -> tuple[pd.DataFrame, list[str]]:
     """The keypoint grasps onto every hand: ``position`` and ``vector`` from the keypoint tips, ``joint``
-    from the fit's ``keypoint_angles`` of the same hands (when the fit wrote them)."""
-    tips = keypoint_palm_tips(grasps)
-    left = int((grasps["side"].astype(str).str.lower() == "left").sum())
-    notes, pieces = [f"keypoints: {len(grasps)} ContactPose hands ({left} left, mirrored onto the right models)"], []
+    from the fit's ``keypoint_angles`` of the same hands (when the fit wrote them). ``left_models`` maps
+    a hand to its left model's retargeter: that hand's left grasps go there (rows of ``<hand>_left``)."""
+    left_models = left_models or {}
+    all_tips = keypoint_palm_tips(grasps)
+    is_left = grasps["side"].astype(str).str.lower().eq("left").to_numpy()
+    mirrored = [name for name in retargeters if name not in left_models]
+    notes = [
+        f"keypoints: {len(grasps)} ContactPose hands ({int(is_left.sum())} left: onto "
+        f"{', '.join(r.hand.name for r in left_models.values()) or 'no left model'}"
+        + (f"; mirrored onto {', '.join(mirrored)}" if mirrored else "")
+        + ")"
+    ]
+    pieces = []
     joints: tuple[str, ...] = ()
     values = np.zeros((len(grasps), 0))
     if angles is not None:
@@ -81,14 +92,23 @@ def map_keypoint_postures(
         joints = tuple(c for c in angles.columns if c not in (*KEYPOINT_IDS, "label"))
         matched = grasps[KEYPOINT_IDS].merge(angles, on=KEYPOINT_IDS, how="left")
         values = matched[list(joints)].to_numpy(dtype=float)
+    jobs = []
     for name, retargeter in retargeters.items():
+        if name in left_models:
+            jobs += [(retargeter, ~is_left), (left_models[name], is_left)]
+        else:
+            jobs.append((retargeter, np.ones(len(grasps), dtype=bool)))
+    for retargeter, rows in jobs:
+        if not rows.any():
+            continue
+        name, tips = retargeter.hand.name, all_tips[rows]
         for method in methods:
-            if method == "joint" and (angles is None or not np.all(np.isfinite(values))):
+            if method == "joint" and (angles is None or not np.all(np.isfinite(values[rows]))):
                 notes.append(f"{name}/joint on keypoints: skipped (no fit keypoint_angles for every grasp)")
                 continue
-            mapped, _ = retargeter.map(method, values, joints, tips)
+            mapped, _ = retargeter.map(method, values[rows], joints, tips)
             columns = posture_columns(retargeter, mapped, retargeter.targets(tips), tips)
-            piece = grasps[[*KEYPOINT_IDS, "label"]].copy()
+            piece = grasps.loc[rows, [*KEYPOINT_IDS, "label"]].copy()
             piece.insert(0, "method", method)
             piece.insert(0, "hand", name)
             piece.insert(0, "source", "keypoints")

@@ -47,8 +47,9 @@ class PalmAlignment:
         return (np.asarray(points) - self.origin) @ self.rotation / self.scale
 
 
-def palm_rotation(distal, dorsal) -> np.ndarray:
-    """The human palm frame in the model frame: x distal, z dorsal (made orthogonal to x), y = z x x."""
+def palm_rotation(distal, dorsal, side: str = "right") -> np.ndarray:
+    """The human palm frame in the model frame: x distal, z dorsal (made orthogonal to x), y = z x x
+    (radial for a right hand); a left hand's is the mirror image, y = x x z."""
     x = np.asarray(distal, dtype=float)
     x = x / np.linalg.norm(x)
     z = np.asarray(dorsal, dtype=float)
@@ -56,7 +57,7 @@ def palm_rotation(distal, dorsal) -> np.ndarray:
     if np.linalg.norm(z) < 1e-9:
         raise ConfigError("a hand's palm frame needs a dorsal direction that is not along the distal one")
     z = z / np.linalg.norm(z)
-    return np.column_stack([x, np.cross(z, x), z])
+    return np.column_stack([x, np.cross(z, x) if side == "right" else np.cross(x, z), z])
 
 
 def palm_alignment(rotation: np.ndarray, middle_base: np.ndarray, middle_tip: np.ndarray, scale: float | None):
@@ -133,7 +134,7 @@ class RobotHand:
         middle = self.digits.index("middle")
         base = self.data.xanchor[self.model.joint(spec.digits["middle"].base_joint).id].copy()
         self.alignment = palm_alignment(
-            palm_rotation(spec.palm.distal, spec.palm.dorsal),
+            palm_rotation(spec.palm.distal, spec.palm.dorsal, spec.palm.side),
             base,
             self.data.site_xpos[self.site_ids[middle]],
             spec.scale,

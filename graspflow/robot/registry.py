@@ -38,11 +38,24 @@ class ModelSource(_Strict):
 
 class PalmFrame(_Strict):
     """The human palm frame's axes in the model frame at the zero posture; its origin is derived (see
-    :func:`graspflow.robot.hand.palm_alignment`)."""
+    :func:`graspflow.robot.hand.palm_alignment`). A left hand's frame is the mirror image: its radial
+    axis is x cross z instead of z cross x."""
 
     body: str
     distal: tuple[float, float, float]  # human x: along the middle metacarpal
     dorsal: tuple[float, float, float]  # human z: out of the back of the hand
+    side: Literal["right", "left"] = "right"
+
+
+class LeftModel(_Strict):
+    """The mirror-image left hand of a right hand's model (``<hand>_left`` in the registry): its model,
+    how its names differ (a prefix of the right model's names -> the left's, e.g. Shadow's rh_ -> lh_),
+    and the joints whose positive direction is the mirror of the right's negative one (Allegro's finger
+    spread), so that the right hand's joint tables carry over with those gains negated."""
+
+    model: ModelSource
+    rename: dict[str, str] = Field(default_factory=dict)
+    negate: tuple[str, ...] = ()  # left-model joint names
 
 
 class Digit(_Strict):
@@ -69,6 +82,7 @@ class HandSpec(_Strict):
     # source ("human": gabiccini26 names, "icub9": the iCub's encoders) -> robot joint ->
     # {source joint: gain, offset: value}
     joint_map: dict[Literal["human", "icub9"], dict[str, dict[str, float]]] = Field(default_factory=dict)
+    left: LeftModel | None = None  # a right hand's left counterpart, where its model exists
 
     @field_validator("digits")
     @classmethod
@@ -78,22 +92,78 @@ class HandSpec(_Strict):
         return digits
 
 
+LEFT = "_left"
+
+
 def known_hands() -> list[str]:
-    return sorted(p.stem for p in _BUILT_IN.glob("*.yaml"))
+    """The registry's hands, with ``<hand>_left`` for those that have a left model."""
+    names = sorted(p.stem for p in _BUILT_IN.glob("*.yaml"))
+    return sorted(names + [f"{name}{LEFT}" for name in names if _read_spec(name).left is not None])
 
 
 @cache
 def hand_spec(name: str) -> HandSpec:
     """The registry's description of a hand; an unknown name lists the known ones."""
-    path = _BUILT_IN / f"{name}.yaml"
-    if not path.is_file():
+    if name.endswith(LEFT) and (_BUILT_IN / f"{name[: -len(LEFT)]}.yaml").is_file():
+        right = _read_spec(name[: -len(LEFT)])
+        if right.left is not None:
+            return left_spec(right)
+    if not (_BUILT_IN / f"{name}.yaml").is_file():
         raise ConfigError(f"map: unknown hand {name!r} (known: {', '.join(known_hands())})")
+    return _read_spec(name)
+
+
+@cache
+def _read_spec(name: str) -> HandSpec:
+    path = _BUILT_IN / f"{name}.yaml"
     try:
         return HandSpec.model_validate(yaml.safe_load(path.read_text()))
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"])
         raise ConfigError(f"{path}: {where}: {first['msg']}") from None
+
+
+def left_spec(right: HandSpec) -> HandSpec:
+    """The left counterpart of a right hand: its model, every body, joint and actuator name renamed, the
+    palm frame mirrored, and the joint tables' gains negated for the joints the left model turns the
+    other way."""
+    left = right.left
+
+    def named(text: str) -> str:
+        for old, new in left.rename.items():
+            if text.startswith(old):
+                return new + text[len(old) :]
+        return text
+
+    def table(rows: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+        flipped = {}
+        for joint, terms in rows.items():
+            sign = -1.0 if named(joint) in left.negate else 1.0
+            flipped[named(joint)] = {source: sign * value for source, value in terms.items()}
+        return flipped
+
+    return right.model_copy(
+        update={
+            "name": f"{right.name}{LEFT}",
+            "title": right.title.replace("(right)", "(left)"),
+            "source": f"{right.source}; the left model, {left.model.menagerie}/{left.model.entry}",
+            "model": left.model,
+            "palm": right.palm.model_copy(update={"body": named(right.palm.body), "side": "left"}),
+            "digits": {
+                digit: Digit(tip_body=named(d.tip_body), base_joint=named(d.base_joint))
+                for digit, d in right.digits.items()
+            },
+            "fixed_joints": tuple(named(j) for j in right.fixed_joints),
+            "couplings": {
+                named(f): {named(leader): ratio for leader, ratio in leaders.items()}
+                for f, leaders in right.couplings.items()
+            },
+            "envelope": {named(a): sign for a, sign in right.envelope.items()},
+            "joint_map": {source: table(rows) for source, rows in right.joint_map.items()},
+            "left": None,
+        }
+    )
 
 
 def locate_model(spec: HandSpec, *, path: Path | None = None, menagerie_root: Path | None = None) -> Path | None:

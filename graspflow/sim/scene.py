@@ -71,8 +71,11 @@ def _weld(spec: mujoco.MjSpec, first: str, second: str, settings: ContactSetting
 
 def hand_base_pose(hand: RobotHand, palm_rotation: np.ndarray, palm_origin: np.ndarray):
     """World pose of the hand model's frame that puts its (human) palm frame at ``palm_rotation`` and
-    ``palm_origin``: R_base A = R_palm and p_base + R_base o = p_palm, with A and o its alignment."""
+    ``palm_origin``: R_base A = R_palm and p_base + R_base o = p_palm, with A and o its alignment. A left
+    hand's palm frame is the mirror image (its radial axis flipped), so that the base turns properly."""
     alignment = hand.alignment
+    if hand.spec.palm.side == "left":
+        palm_rotation = np.asarray(palm_rotation) @ np.diag([1.0, -1.0, 1.0])
     rotation = palm_rotation @ alignment.rotation.T
     return palm_origin - rotation @ alignment.origin, rotation
 

@@ -4,6 +4,11 @@ source: MuJoCo Menagerie wonik_allegro (BSD-2-Clause); joint ranges and position
 model: {menagerie: wonik_allegro, entry: right_hand}
 # Fingers point along the model's +x at the zero posture and flex towards +z; the thumb is on -y.
 palm: {body: palm, distal: [1, 0, 0], dorsal: [0, 0, -1]}
+# The left model (allegro_left) is the mirror image, with the same names; its finger spread joints turn
+# the other way (a right hand's j0 at +v and the left's at -v are mirror images).
+left:
+  model: {menagerie: wonik_allegro, entry: left_hand}
+  negate: [ffj0, mfj0, rfj0]
 digits:
   thumb: {tip_body: th_tip, base_joint: thj0}
   index: {tip_body: ff_tip, base_joint: ffj1}

@@ -6,6 +6,10 @@ source: >-
 model: {menagerie: shadow_hand, entry: right_hand}
 # Fingers point along the model's +x at the zero posture and flex towards +z; the thumb is on -y.
 palm: {body: rh_palm, distal: [1, 0, 0], dorsal: [0, 0, -1]}
+# The left model (shadow_left) is the exact mirror image at the same joint values, its names lh_ for rh_.
+left:
+  model: {menagerie: shadow_hand, entry: left_hand}
+  rename: {rh_: lh_}
 digits:
   thumb: {tip_body: rh_thdistal, base_joint: rh_THJ5}
   index: {tip_body: rh_ffdistal, base_joint: rh_FFJ3}
