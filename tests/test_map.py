@@ -353,3 +353,16 @@ def test_a_left_model_is_the_mirror_of_its_right_one(menagerie_root, name):
         on_right, _ = Retargeter(right, MapConfig()).map("position", np.zeros((10, 0)), (), tips)
         on_left, _ = Retargeter(left, MapConfig()).map("position", np.zeros((10, 0)), (), tips)
         np.testing.assert_allclose(on_left[:, order] * sign, on_right, atol=1e-6)
+
+
+def test_the_compiled_small_system_solver_matches_numpy():
+    """The retargeting's batched Cholesky solve against numpy's LU, stiff held diagonals included."""
+    from graspflow.robot.retarget import HELD_STIFFNESS, solve_spd
+
+    rng = np.random.default_rng(5)
+    factors = rng.normal(size=(7, 5, 4, 4))
+    systems = factors @ factors.swapaxes(-1, -2) + 1e-4 * np.eye(4)
+    systems[2, 1, 3, 3] += HELD_STIFFNESS
+    rhs = rng.normal(size=(7, 5, 4))
+    expected = np.linalg.solve(systems, rhs[..., None])[..., 0]
+    np.testing.assert_allclose(solve_spd(systems, rhs), expected, rtol=1e-9, atol=1e-12)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from graspflow.robot.hand import RobotHand
 
@@ -394,7 +395,50 @@ class _DigitBlocks:
         # others solve as if it were taken out.
         diagonal = damping[..., None] + HELD_STIFFNESS * (held | ~self.real)
         system = hessian + diagonal[..., None] * self.identity
-        return -np.linalg.solve(system, (gradient * ~held)[..., None])[..., 0]
+        return -solve_spd(system, gradient * ~held)
+
+
+def solve_spd(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve`` for a batch (..., K, K) of small symmetric positive definite systems, by
+    Cholesky in compiled code: for the handful of 4 x 4 systems of one posture, numpy's per-call
+    overhead is most of the cost."""
+    shape = rhs.shape
+    k = shape[-1]
+    out = _cholesky_solve(
+        np.ascontiguousarray(systems, dtype=np.float64).reshape(-1, k, k),
+        np.ascontiguousarray(rhs, dtype=np.float64).reshape(-1, k),
+    )
+    return out.reshape(shape)
+
+
+@njit(cache=True)
+def _cholesky_solve(systems, rhs):  # pragma: no cover - compiled
+    count, k = rhs.shape
+    out = np.empty((count, k))
+    lower = np.empty((k, k))
+    y = np.empty(k)
+    for m in range(count):
+        a = systems[m]
+        for i in range(k):
+            for j in range(i + 1):
+                total = a[i, j]
+                for p in range(j):
+                    total -= lower[i, p] * lower[j, p]
+                if i == j:
+                    lower[i, i] = np.sqrt(total)
+                else:
+                    lower[i, j] = total / lower[j, j]
+        for i in range(k):
+            total = rhs[m, i]
+            for p in range(i):
+                total -= lower[i, p] * y[p]
+            y[i] = total / lower[i, i]
+        for i in range(k - 1, -1, -1):
+            total = y[i]
+            for p in range(i + 1, k):
+                total -= lower[p, i] * out[m, p]
+            out[m, i] = total / lower[i, i]
+    return out
 
 
 def _bounded_step(hessian, gradient, damping, q, lower, upper) -> np.ndarray:
