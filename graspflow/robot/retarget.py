@@ -386,6 +386,7 @@ class _DigitBlocks:
         self.eye = np.eye(width)[None] * self.real[:, :, None]
         self.identity = np.eye(width)
         self.lower_reached, self.upper_reached = self.lower + 1e-12, self.upper - 1e-12
+        solve_spd(self.identity[None], np.zeros((1, width)))  # load the compiled solver now, not in a solve
 
     def steps(self, hessian, gradient, damping, z) -> np.ndarray:
         """Damped projected Gauss-Newton steps (n, K): a coordinate at a limit whose gradient points
