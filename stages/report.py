@@ -70,7 +70,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="report",
-    code_version="2",
+    code_version="3",
     section=ReportConfig,
     reads=reads,
     writes=Outputs(tables=(), files=("index.html", "summary.md")),

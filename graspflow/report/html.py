@@ -47,7 +47,7 @@ def _section(section: Section) -> str:
     label = f' <span class="label">{escape(section.label)}</span>' if section.label else ""
     out = [f'<section id="{section.id}" data-run="{section.run}">', f"<h2>{escape(section.heading)}{label}</h2>"]
     out.append(f'<p class="method">{escape(section.method)}</p>')
-    out.append("<h3>What the paper did and found</h3>")
+    out.append(f"<h3>{escape(section.paper_heading)}</h3>")
     out += [f"<p>{escape(text)}</p>" for text in section.paper]
     out.append("<h3>What graspflow ran</h3>")
     out += [f"<p>{escape(text)}</p>" for text in section.ran]

@@ -71,6 +71,7 @@ class Section:
     paper: list[str]  # what the paper did and found
     label: str = ""  # e.g. "real recordings"
     run: str = "main"  # whose artifacts the section's numbers are: "main", or "real" (the real recordings)
+    paper_heading: str = "What the paper did and found"
     ran: list[str] = field(default_factory=list)
     config: dict[str, str] = field(default_factory=dict)  # stage -> its config section as YAML
     artifacts: list[ArtifactRow] = field(default_factory=list)

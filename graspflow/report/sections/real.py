@@ -21,7 +21,7 @@ NOT_MARKERS = ("subject", "session", "trial", "frame", "time_s", "hand")
 
 
 def build(inputs: SectionInputs) -> Section:
-    section = Section("real", TITLE, METHOD, PAPER, label="real recordings", run="real")
+    section = Section("real", TITLE, METHOD, PAPER, label="real recordings", run="real", paper_heading="The recordings")
     real = inputs.real
     if real is None or all(real.record(stage) is None for stage in ("ingest", "fit", "decompose")):
         section.missing.append(
@@ -49,8 +49,9 @@ def build(inputs: SectionInputs) -> Section:
         )
     section.discussion.append(
         "Residuals measure how well the fitted model explains the markers or keypoints, not how right its angles "
-        "are; on real hands they include marker placement that no protocol documents. The iCub figures are "
-        "directly comparable with seed 002's, being the same dataset's kind of demonstrations."
+        "are; on real hands they include marker placement that no protocol documents. The iCub Grasp Dataset "
+        "holds demonstrations on the robot of seed 002, the iCub, with objects of its own, so its errors are of "
+        "the paper's kind though not of its trials."
     )
     return section
 

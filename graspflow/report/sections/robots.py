@@ -19,7 +19,7 @@ PAPER = [
 
 
 def build(inputs: SectionInputs) -> Section:
-    section = Section("robots", TITLE, METHOD, PAPER)
+    section = Section("robots", TITLE, METHOD, PAPER, paper_heading="What the papers propose")
     artifacts = inputs.artifacts
     section.ran.append(
         "The map stage retargeted the fit's final postures (and the ContactPose keypoints, both hands, left ones "
