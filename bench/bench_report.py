@@ -3,26 +3,10 @@
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from bench.harness import Figure, benchmark, default_config, figure
-
-
-def _default_run():
-    """The default config with every stage's artifacts current: runs/default when a reproduce-paper run left
-    it current, else the stages run (or found current) in the benchmark's own run folder."""
-    from stages.registry import PIPELINE, load
-
-    repo = Path(__file__).resolve().parents[1]
-    stages = [name for name in PIPELINE.order(default_config()) if name not in ("lab", "report")]
-    reproduced = load(repo / "configs" / "default.yaml", cwd=repo)
-    if reproduced.run_dir.is_dir() and all(PIPELINE.status(name, reproduced) is None for name in stages):
-        return reproduced
-    config = default_config()
-    PIPELINE.run(config, stages)
-    return config
+from bench.harness import Figure, benchmark, default_run, figure
 
 
 @benchmark
@@ -31,7 +15,7 @@ def report_build() -> list[Figure]:
     from stages import report as report_stage
     from stages.registry import PIPELINE
 
-    config = _default_run()
+    config = default_run()
     folders = PIPELINE.folders(config)
     inputs = [item for item in report_stage.reads(config) if hasattr(item, "table")]
     tables = [folders[item.stage] / f"{item.table}.parquet" for item in inputs]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import time
 
 import mujoco
-import numpy as np
+import pandas as pd
 
-from bench.harness import Figure, benchmark, default_config, figure
+from bench.harness import Figure, benchmark, default_config, default_run, figure
 
 
 @benchmark
@@ -25,7 +25,7 @@ def sim_trial() -> list[Figure]:
     begin = time.perf_counter()
     result = run_trial(scene, hand, hand.rest, settings)
     wall = time.perf_counter() - begin
-    simulated_steps = _trial_steps(scene.model, settings, result)
+    simulated_steps = result.steps
     simulated = simulated_steps * scene.model.opt.timestep
     # baseline: the same number of bare mj_step calls on the same scene, the hand's controls held closed
     data = mujoco.MjData(scene.model)
@@ -51,9 +51,46 @@ def sim_trial() -> list[Figure]:
     ]
 
 
-def _trial_steps(model, settings, result) -> int:
-    """The mj_step calls of a trial: preshape, settle, enveloping, lift, hold and every pull."""
-    dt = model.opt.timestep
-    fixed = settings.preshape_s + settings.settle_s + settings.lift_s + settings.hold_s
-    enveloping = 0.0 if result.enveloping is None else result.enveloping.seconds
-    return round((fixed + enveloping) / dt) + int(np.sum([p.steps for p in result.pulls]))
+@benchmark
+def sim_grid() -> list[Figure]:
+    """Seed 002's Table I grid with three jittered approaches: 5 hands x 8 objects x 4 modes x 3 samples."""
+    from graspflow.robot.hand import load_hand
+    from graspflow.sim.config import JitterOptions
+    from graspflow.sim.run import grasp_grid
+    from graspflow.sim.scene import build_scene, side_approach
+
+    config = default_run("map")
+    policies = pd.read_parquet(config.run_dir / "map" / "robot_policies.parquet")
+    cfg = config.simulate.model_copy(
+        update={"hand_objects": {}, "sweeps": None, "jitter": JitterOptions(samples=3, position_m=0.005, angle_deg=5.0)}
+    )
+    hands = {name: load_hand(name, menagerie_root=config.map.menagerie_root) for name in cfg.hands}
+    begin = time.perf_counter()
+    grasps = grasp_grid(hands, cfg, policies, seed=config.seed)
+    seconds = time.perf_counter() - begin
+    # baseline: each hand and object's bare mj_step rate (controls held closed, 2,000 steps) times its steps
+    bare = 0.0
+    for (hand_name, object_name), trials in grasps.groupby(["hand", "object"], sort=False):
+        hand, obj = hands[hand_name], cfg.object_spec(object_name)
+        scene = build_scene(hand, obj, *side_approach(hand, obj, cfg.clearance_m))
+        data = mujoco.MjData(scene.model)
+        data.ctrl[scene.hand_actuators] = hand.ctrl(hand.mid)
+        start = time.perf_counter()
+        for _ in range(2000):
+            mujoco.mj_step(scene.model, data)
+        bare += (time.perf_counter() - start) / 2000 * int(trials["steps"].sum())
+    return [
+        figure(
+            "sim_grid_seconds",
+            seconds,
+            "s",
+            higher_is_better=False,
+            baseline="bare mj_step loops for the same step count (each scene's rate over 2,000 steps)",
+            baseline_value=bare,
+            notes=(
+                f"{len(grasps)} trials, {int(grasps['steps'].sum())} steps, one core; lifted "
+                f"{int(grasps['lifted'].sum())}, success {int(grasps['success'].sum())}"
+            ),
+            bar=600.0,
+        )
+    ]

@@ -92,6 +92,23 @@ def default_config():
     return load(path).model_copy(update=own)
 
 
+def default_run(until: str | None = None):
+    """The default config with its stages' artifacts current (through ``until``, else all but the report):
+    runs/default when a reproduce-paper run left them current, else those stages run (or found current) in
+    the benchmark's own run folder."""
+    from stages.registry import PIPELINE, load
+
+    repo = Path(__file__).resolve().parents[1]
+    config = default_config()
+    planned = PIPELINE.upstream_of(until, config) if until else PIPELINE.order(config)
+    stages = [name for name in planned if name not in ("lab", "report")]
+    reproduced = load(repo / "configs" / "default.yaml", cwd=repo)
+    if reproduced.run_dir.is_dir() and all(PIPELINE.status(name, reproduced) is None for name in stages):
+        return reproduced
+    PIPELINE.run(config, stages)
+    return config
+
+
 def write(figures: list[Figure], out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -57,6 +57,7 @@ def run(ctx: StageContext) -> StageResult:
         "success": Column("", "DexGraspBench's test: lifted, and the grip holds 10 m N in all six directions"),
         "sweep": Column("", "'' for the Table I grid, else the variable the trial sweeps (friction, mass_kg)"),
         "jitter": Column("", "the approach's jitter sample (seeded)"),
+        "steps": Column("", "mj_step calls of the trial (up to the lifted state, then every pull's)"),
     }
     tables = {"grasps": Table(grasps, columns)}
     if cfg.sweeps is not None:
@@ -78,7 +79,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="simulate",
-    code_version="2",
+    code_version="3",
     section=SimulateConfig,
     reads=reads,
     writes=Outputs(tables=("grasps", "sweeps")),

@@ -146,6 +146,10 @@ def test_the_allegro_envelops_and_lifts_the_cuboid(menagerie_root):
     assert result.enveloping.needed == 8  # P >= ceil(6/9 x 11 flexion servos), seed 002's 6 of 9
     assert result.lifted and result.grade >= 2 and result.contacts >= 3
     assert 5.0 < result.weakest_n < 100.0 and result.q1 > 0
+    settings, dt = TrialSettings(), 0.002
+    phases = settings.preshape_s + settings.approach_s + settings.settle_s + settings.lift_s + settings.hold_s
+    expected = round(phases / dt) + round(result.enveloping.seconds / dt) + sum(p.steps for p in result.pulls)
+    assert abs(result.steps - expected) <= 1  # every mj_step of the trial is counted
 
 
 def test_the_left_allegro_is_placed_and_lifts_the_cuboid_too(menagerie_root):

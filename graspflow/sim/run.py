@@ -109,6 +109,7 @@ def trial_row(job: TrialJob, result: TrialResult, seconds: float) -> dict:
         "q1": result.q1,
         "failure": failure(result),
         "wall_s": seconds,
+        "steps": result.steps,
     }
     pulls = {p.direction: p for p in result.pulls}
     for direction in DIRECTIONS:

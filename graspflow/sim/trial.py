@@ -44,6 +44,7 @@ class TrialResult:
     penetration_m: float  # deepest hand-object overlap once lifted
     enveloping: EnvelopeResult | None
     q1: float  # Ferrari-Canny, of the hand-object contacts when the fingers have closed
+    steps: int = 0  # mj_step calls: up to the lifted state, then every pull's
 
 
 def _steps(model: mujoco.MjModel, seconds: float) -> int:
@@ -139,6 +140,7 @@ def run_trial(
     lifted = hand is not None and rise >= settings.lifted_min_m
     depths = hand_contacts(scene, data)[2] if hand is not None else np.zeros(0)
     contacts, penetration = len(depths), float(depths.max(initial=0.0))
+    steps = round(data.time / model.opt.timestep)
     pulls: list[PullResult] = []
     if lifted:
         _set_object_for_pulls(model, scene.object_body, settings.pull_mu, settings.pull_mass_kg)
@@ -160,4 +162,5 @@ def run_trial(
         penetration,
         enveloping,
         quality,
+        steps + sum(p.steps for p in pulls),
     )
