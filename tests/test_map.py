@@ -241,6 +241,29 @@ def test_map_stage_end_to_end_on_the_built_hands(small_map_run):
     assert (out / "figures" / "human_beside_robot.png").is_file()
 
 
+def test_sequences_step_no_more_than_twice_the_human_plus_a_little(small_map_run):
+    """Each retargeted grasp trial at 60 Hz: the largest joint step between frames is at most twice the
+    human's largest (over the recorded joints, resampled the same way) plus 0.02 rad."""
+    from graspflow.io.artifacts import read_table
+
+    root, _, _ = small_map_run
+    sequences = read_table(root / "run" / "map" / "robot_sequences.parquet")
+    angles = read_table(root / "run" / "fit" / "joint_angles.parquet")
+    human = [c for c in angles.columns if c.endswith(("_flex", "_abd", "_rot")) and angles[c].notna().all()]
+    checked = 0
+    for (_, subject, session, trial), frames in sequences.groupby(["hand", "subject", "session", "trial"]):
+        frames = frames.sort_values("frame")
+        recorded = angles[(angles.subject == subject) & (angles.session == session) & (angles.trial == trial)]
+        recorded = recorded.sort_values("time_s")
+        times = frames.time_s.to_numpy()
+        human_path = np.column_stack([np.interp(times, recorded.time_s, recorded[j]) for j in human])
+        robot = frames[[c for c in frames.columns if c.startswith("q_") and frames[c].notna().all()]].to_numpy()
+        robot_step = np.abs(np.diff(robot, axis=0)).max()
+        assert robot_step <= 2 * np.abs(np.diff(human_path, axis=0)).max() + 0.02
+        checked += 1
+    assert checked >= 2
+
+
 def test_map_stage_is_up_to_date_and_rejects_a_run_without_grasps(small_map_run):
     from typer.testing import CliRunner
 
