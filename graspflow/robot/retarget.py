@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numba import njit
 
 from graspflow.robot.hand import RobotHand
+from graspflow.robot.steps import DigitBlocks, bounded_step
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,6 @@ class Objective:
 
 
 SEED_SAMPLES = 1024  # sampled postures that restart far-off digits
-HELD_STIFFNESS = 1e12  # the diagonal that holds a coordinate at its limit for one step
 
 
 class TipSolver:
@@ -81,7 +80,7 @@ class TipSolver:
         shared = sum(len(c) for c in self._digit_coordinates) != len(np.unique(np.concatenate(self._digit_coordinates)))
         self._independent_digits = np.array_equal(self.objective.rows, np.eye(len(hand.site_ids))) and not shared
         if self._independent_digits:
-            self._blocks = _DigitBlocks(self._digit_coordinates, self._free, self._lower, self._upper)
+            self._blocks = DigitBlocks(self._digit_coordinates, self._free, self._lower, self._upper)
         self._reweight_blocks()
         self._samples = None
         self._last = None  # the coordinates, tips and Jacobians of the last solution
@@ -152,7 +151,7 @@ class TipSolver:
             if mu:
                 gradient = gradient + mu * (z[free] - anchor)
                 hessian = hessian + mu * eye
-            step = _bounded_step(hessian, gradient, damping, z[free], self._lower, self._upper)
+            step = bounded_step(hessian, gradient, damping, z[free], self._lower, self._upper)
             trial = z.copy()
             trial[free] = np.clip(z[free] + step, self._lower, self._upper)
             trial_residual = self._residual(self._positions(trial, False), target_rows)
@@ -364,99 +363,6 @@ class TipSolver:
             else:
                 errors[k] = self.tip_errors(current, targets)
         return postures, errors
-
-
-class _DigitBlocks:
-    """Each digit's free coordinates as one row of a zero-padded (n_digits, K) layout, for solving
-    the digits' independent least-squares problems side by side."""
-
-    def __init__(self, digit_coordinates, free, lower, upper):
-        position = {int(c): k for k, c in enumerate(free)}
-        columns = [[position[int(c)] for c in coords if int(c) in position] for coords in digit_coordinates]
-        n, width = len(columns), max(1, max(len(c) for c in columns))
-        self.index = np.full((n, width), len(free))  # len(free): the padding column
-        for d, cols in enumerate(columns):
-            self.index[d, : len(cols)] = cols
-        self.rows = np.arange(n)[:, None]
-        self.real = self.index < len(free)
-        self.index_or_zero = np.where(self.real, self.index, 0)
-        self.coordinates = np.asarray(free)[self.index[self.real]]  # row-major order of the real cells
-        self.lower = np.where(self.real, np.append(lower, 0.0)[self.index], 0.0)
-        self.upper = np.where(self.real, np.append(upper, 0.0)[self.index], 0.0)
-        self.eye = np.eye(width)[None] * self.real[:, :, None]
-        self.identity = np.eye(width)
-        self.lower_reached, self.upper_reached = self.lower + 1e-12, self.upper - 1e-12
-        solve_spd(self.identity[None], np.zeros((1, width)))  # load the compiled solver now, not in a solve
-
-    def steps(self, hessian, gradient, damping, z) -> np.ndarray:
-        """Damped projected Gauss-Newton steps (n, K): a coordinate at a limit whose gradient points
-        outward is held there, as in Bertsekas' projected Newton method."""
-        held = ((z <= self.lower_reached) & (gradient > 0)) | ((z >= self.upper_reached) & (gradient < 0))
-        # A held (or padding) coordinate gets no gradient and a stiff diagonal: its step is nil, and the
-        # others solve as if it were taken out.
-        diagonal = damping[..., None] + HELD_STIFFNESS * (held | ~self.real)
-        system = hessian + diagonal[..., None] * self.identity
-        return -solve_spd(system, gradient * ~held)
-
-
-def solve_spd(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """``np.linalg.solve`` for a batch (..., K, K) of small symmetric positive definite systems, by
-    Cholesky in compiled code: for the handful of 4 x 4 systems of one posture, numpy's per-call
-    overhead is most of the cost."""
-    shape = rhs.shape
-    k = shape[-1]
-    out = _cholesky_solve(
-        np.ascontiguousarray(systems, dtype=np.float64).reshape(-1, k, k),
-        np.ascontiguousarray(rhs, dtype=np.float64).reshape(-1, k),
-    )
-    return out.reshape(shape)
-
-
-@njit(cache=True)
-def _cholesky_solve(systems, rhs):  # pragma: no cover - compiled
-    count, k = rhs.shape
-    out = np.empty((count, k))
-    lower = np.empty((k, k))
-    y = np.empty(k)
-    for m in range(count):
-        a = systems[m]
-        for i in range(k):
-            for j in range(i + 1):
-                total = a[i, j]
-                for p in range(j):
-                    total -= lower[i, p] * lower[j, p]
-                if i == j:
-                    lower[i, i] = np.sqrt(total)
-                else:
-                    lower[i, j] = total / lower[j, j]
-        for i in range(k):
-            total = rhs[m, i]
-            for p in range(i):
-                total -= lower[i, p] * y[p]
-            y[i] = total / lower[i, i]
-        for i in range(k - 1, -1, -1):
-            total = y[i]
-            for p in range(i + 1, k):
-                total -= lower[p, i] * out[m, p]
-            out[m, i] = total / lower[i, i]
-    return out
-
-
-def _bounded_step(hessian, gradient, damping, q, lower, upper) -> np.ndarray:
-    """The damped Gauss-Newton step, with joints at a limit that it pushes outward held at that limit."""
-    n = len(q)
-    held = np.zeros(n, dtype=bool)
-    step = np.zeros(n)
-    for _ in range(3):
-        keep = ~held
-        h = hessian[np.ix_(keep, keep)] + damping * np.eye(int(keep.sum()))
-        step[:] = 0.0
-        step[keep] = -np.linalg.solve(h, gradient[keep])
-        outward = ((q <= lower + 1e-12) & (step < 0)) | ((q >= upper - 1e-12) & (step > 0))
-        if not np.any(outward & keep):
-            break
-        held |= outward
-    return step
 
 
 @dataclass(frozen=True)

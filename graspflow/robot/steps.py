@@ -1,0 +1,107 @@
+"""Damped projected Gauss-Newton steps for the tip solvers (:mod:`graspflow.robot.retarget`).
+
+A coordinate at a limit whose gradient points outward is held there for the step (Bertsekas' projected
+Newton method). For the batched digit solver a held or padding coordinate gets a stiff diagonal
+instead of being taken out, so that every digit of every posture keeps one fixed-size system; those
+small symmetric positive definite systems are solved by a compiled batched Cholesky.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+HELD_STIFFNESS = 1e12  # the diagonal that holds a coordinate at its limit for one step
+
+
+class DigitBlocks:
+    """Each digit's free coordinates as one row of a zero-padded (n_digits, K) layout, for solving
+    the digits' independent least-squares problems side by side."""
+
+    def __init__(self, digit_coordinates, free, lower, upper):
+        position = {int(c): k for k, c in enumerate(free)}
+        columns = [[position[int(c)] for c in coords if int(c) in position] for coords in digit_coordinates]
+        n, width = len(columns), max(1, max(len(c) for c in columns))
+        self.index = np.full((n, width), len(free))  # len(free): the padding column
+        for d, cols in enumerate(columns):
+            self.index[d, : len(cols)] = cols
+        self.rows = np.arange(n)[:, None]
+        self.real = self.index < len(free)
+        self.index_or_zero = np.where(self.real, self.index, 0)
+        self.coordinates = np.asarray(free)[self.index[self.real]]  # row-major order of the real cells
+        self.lower = np.where(self.real, np.append(lower, 0.0)[self.index], 0.0)
+        self.upper = np.where(self.real, np.append(upper, 0.0)[self.index], 0.0)
+        self.eye = np.eye(width)[None] * self.real[:, :, None]
+        self.identity = np.eye(width)
+        self.lower_reached, self.upper_reached = self.lower + 1e-12, self.upper - 1e-12
+        solve_spd(self.identity[None], np.zeros((1, width)))  # load the compiled solver now, not in a solve
+
+    def steps(self, hessian, gradient, damping, z) -> np.ndarray:
+        """Damped projected Gauss-Newton steps (n, K): a coordinate at a limit whose gradient points
+        outward is held there, as in Bertsekas' projected Newton method."""
+        held = ((z <= self.lower_reached) & (gradient > 0)) | ((z >= self.upper_reached) & (gradient < 0))
+        # A held (or padding) coordinate gets no gradient and a stiff diagonal: its step is nil, and the
+        # others solve as if it were taken out.
+        diagonal = damping[..., None] + HELD_STIFFNESS * (held | ~self.real)
+        system = hessian + diagonal[..., None] * self.identity
+        return -solve_spd(system, gradient * ~held)
+
+
+def solve_spd(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve`` for a batch (..., K, K) of small symmetric positive definite systems, by
+    Cholesky in compiled code: for the handful of 4 x 4 systems of one posture, numpy's per-call
+    overhead is most of the cost."""
+    shape = rhs.shape
+    k = shape[-1]
+    out = _cholesky_solve(
+        np.ascontiguousarray(systems, dtype=np.float64).reshape(-1, k, k),
+        np.ascontiguousarray(rhs, dtype=np.float64).reshape(-1, k),
+    )
+    return out.reshape(shape)
+
+
+@njit(cache=True)
+def _cholesky_solve(systems, rhs):  # pragma: no cover - compiled
+    count, k = rhs.shape
+    out = np.empty((count, k))
+    lower = np.empty((k, k))
+    y = np.empty(k)
+    for m in range(count):
+        a = systems[m]
+        for i in range(k):
+            for j in range(i + 1):
+                total = a[i, j]
+                for p in range(j):
+                    total -= lower[i, p] * lower[j, p]
+                if i == j:
+                    lower[i, i] = np.sqrt(total)
+                else:
+                    lower[i, j] = total / lower[j, j]
+        for i in range(k):
+            total = rhs[m, i]
+            for p in range(i):
+                total -= lower[i, p] * y[p]
+            y[i] = total / lower[i, i]
+        for i in range(k - 1, -1, -1):
+            total = y[i]
+            for p in range(i + 1, k):
+                total -= lower[p, i] * out[m, p]
+            out[m, i] = total / lower[i, i]
+    return out
+
+
+def bounded_step(hessian, gradient, damping, q, lower, upper) -> np.ndarray:
+    """The damped Gauss-Newton step, with joints at a limit that it pushes outward held at that limit."""
+    n = len(q)
+    held = np.zeros(n, dtype=bool)
+    step = np.zeros(n)
+    for _ in range(3):
+        keep = ~held
+        h = hessian[np.ix_(keep, keep)] + damping * np.eye(int(keep.sum()))
+        step[:] = 0.0
+        step[keep] = -np.linalg.solve(h, gradient[keep])
+        outward = ((q <= lower + 1e-12) & (step < 0)) | ((q >= upper - 1e-12) & (step > 0))
+        if not np.any(outward & keep):
+            break
+        held |= outward
+    return step
