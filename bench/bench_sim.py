@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 
 import mujoco
-import pandas as pd
 
 from bench.harness import Figure, benchmark, default_config, default_run, figure
 
@@ -54,13 +53,14 @@ def sim_trial() -> list[Figure]:
 @benchmark
 def sim_grid() -> list[Figure]:
     """Seed 002's Table I grid with three jittered approaches: 5 hands x 8 objects x 4 modes x 3 samples."""
+    from graspflow.io.artifacts import read_table
     from graspflow.robot.hand import load_hand
     from graspflow.sim.config import JitterOptions
     from graspflow.sim.run import grasp_grid
     from graspflow.sim.scene import build_scene, side_approach
 
     config = default_run("map")
-    policies = pd.read_parquet(config.run_dir / "map" / "robot_policies.parquet")
+    policies = read_table(config.run_dir / "map" / "robot_policies.parquet")
     cfg = config.simulate.model_copy(
         update={"hand_objects": {}, "sweeps": None, "jitter": JitterOptions(samples=3, position_m=0.005, angle_deg=5.0)}
     )

@@ -18,14 +18,10 @@ def _menagerie_root(config):
     return cfg.menagerie_root or (config.map.menagerie_root if config.map is not None else None)
 
 
-def _needs_policies(cfg: SimulateConfig) -> bool:
-    return "policy" in cfg.modes or (cfg.sweeps is not None and cfg.sweeps.mode == "policy")
-
-
 def reads(config) -> list[Input]:
     cfg = config.simulate
     items: list[Input] = []
-    if _needs_policies(cfg):
+    if cfg.needs_policies:
         items.append(TableInput("map", "robot_policies"))
     root = _menagerie_root(config)
     files = [locate_model(hand_spec(h), path=cfg.models.get(h), menagerie_root=root) for h in cfg.hands]
@@ -40,7 +36,7 @@ def run(ctx: StageContext) -> StageResult:
     root = _menagerie_root(ctx.config)
     sources = {name: HandSource(name, cfg.models.get(name), root) for name in cfg.hands}
     hands = {name: load_hand(name, path=cfg.models.get(name), menagerie_root=root) for name in cfg.hands}
-    policies = ctx.read("map", "robot_policies") if _needs_policies(cfg) else None
+    policies = ctx.read("map", "robot_policies") if cfg.needs_policies else None
     grasps = grasp_grid(hands, cfg, policies, ctx.progress, seed=ctx.config.seed, sources=sources)
     own = "".join(f"; {hand} also {', '.join(names)}" for hand, names in cfg.hand_objects.items())
     summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects{own}"]

@@ -380,7 +380,7 @@ def test_a_left_model_is_the_mirror_of_its_right_one(menagerie_root, name):
 
 def test_the_compiled_small_system_solver_matches_numpy():
     """The retargeting's batched Cholesky solve against numpy's LU, stiff held diagonals included."""
-    from graspflow.robot.retarget import HELD_STIFFNESS, solve_spd
+    from graspflow.robot.steps import HELD_STIFFNESS, solve_spd
 
     rng = np.random.default_rng(5)
     factors = rng.normal(size=(7, 5, 4, 4))

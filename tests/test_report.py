@@ -21,7 +21,9 @@ from typer.testing import CliRunner
 
 from graspflow.errors import ConfigError
 from graspflow.report.values import load_paper_values
+from stages import report as report_stage
 from stages.main import app
+from stages.registry import load
 
 CHROMIUM = Path("/usr/bin/chromium")
 
@@ -196,7 +198,7 @@ def records_of(run_dir: Path, lab_dir: Path) -> dict[str, dict]:
 def test_every_section_figure_and_number_traces_back_to_the_artifacts(report_run):
     from PIL import Image
 
-    root, _, output = report_run
+    root, config, output = report_run
     run_dir = root / "run"
     html = (run_dir / "reports" / "index.html").read_text()
     summary = (run_dir / "reports" / "summary.md").read_text()
@@ -215,6 +217,9 @@ def test_every_section_figure_and_number_traces_back_to_the_artifacts(report_run
         assert hashlib.sha256(data).hexdigest() == image["data-sha256"]
         assert (run_dir / image["data-source"]).read_bytes() == data
     records = records_of(run_dir, root / "data")
+
+    inputs = report_stage.reads(load(config))
+    declared = {str(run_dir / i.stage / f"{i.table}.parquet") for i in inputs if hasattr(i, "table")}
     checked = check_numbers(page.cells, {"main": run_dir}, records)
     assert checked > 150
     # provenance: each hash shown is the file's sha256 and its commit record's
@@ -229,6 +234,9 @@ def test_every_section_figure_and_number_traces_back_to_the_artifacts(report_run
         path = run_dir / stage_relative[0] / stage_relative[1]
         assert hashlib.sha256(path.read_bytes()).hexdigest() == cell["data-sha256"]
         assert cell["text"].strip() == cell["data-sha256"][:12]
+        # every artifact a section shows is an input the report stage declares (so it reruns when it changes)
+        if stage_relative[1].endswith(".parquet"):
+            assert str(run_dir / stage_relative[0] / stage_relative[1]) in declared, stage_relative
     # no network reference outside plain-text citations (there are none)
     assert not re.search(r"https?://", html)
     # the papers' numbers sit beside ours: seed 001's PC1 share and seed 003's Table 1 are there
@@ -286,7 +294,7 @@ def test_paper_values_naming_a_table_no_stage_writes_fail_in_one_line(report_run
     assert not any(p.name.startswith(".staging") for p in (copy / "reports").iterdir())
 
 
-def test_the_packaged_paper_values_match_the_stage_declarations_and_decompose_s_tables(report_run):
+def test_the_packaged_paper_values_match_the_stage_declarations_and_decompose_s_tables(report_run, tmp_path):
     from stages.registry import PIPELINE
 
     declared = {name: stage.writes.tables for name, stage in PIPELINE.stages.items()}
@@ -301,7 +309,7 @@ def test_the_packaged_paper_values_match_the_stage_declarations_and_decompose_s_
             if value.ours.where["components"] == "all" and len(row):
                 assert row[f"paper_nmse_{split}"].iloc[0] * 1000 == pytest.approx(value.value)
     with pytest.raises(ConfigError, match="reduce 'average' is not one of"):
-        path = Path(os.environ.get("TMPDIR", "/tmp")) / "graspflow-bad-reduce.yaml"
+        path = tmp_path / "bad-reduce.yaml"
         path.write_text(
             "- {id: x, seed: '000', location: l, quantity: q, unit: '', "
             "ours: {stage: fit, table: residuals, column: a, reduce: average}, values: []}\n"

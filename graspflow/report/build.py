@@ -22,20 +22,15 @@ SECTIONS = {
     "robots": robots.build,
     "real": real.build,
 }
-# The stages whose tables each section reads, so that the report stage declares them as inputs.
-SECTION_TABLES: dict[str, dict[str, tuple[str, ...]]] = {
-    "seed000": {"fit": ("residuals",), "taxonomy": ("eigenspaces", "assignments", "scores")},
-    "seed001": {
-        "fit": ("keypoint_angles",),
-        "decompose": ("keypoint_synergies", "keypoint_pca_variance"),
-        "map": ("robot_synergies",),
-        "simulate": ("grasps",),
-    },
-    "seed002": {"decompose": ("temporal_rmse", "temporal_milestones"), "simulate": ("grasps", "sweeps")},
-    "seed003": {"decompose": ("multimodal_table1", "multimodal_table2")},
-    "robots": {"map": ("retarget_errors", "robot_grasp_types")},
+# The tables each section reads, so that the report stage declares them as its inputs.
+SECTION_TABLES = {
+    "seed000": eigenspaces.TABLES,
+    "seed001": contactpose.TABLES,
+    "seed002": kinaesthetic.TABLES,
+    "seed003": multimodal.TABLES,
+    "robots": robots.TABLES,
 }
-REAL_TABLES = {"fit": ("residuals", "keypoint_residuals"), "decompose": ("temporal_rmse",)}
+REAL_TABLES = real.TABLES
 
 
 def build_report(

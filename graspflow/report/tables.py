@@ -68,8 +68,8 @@ def artifact_table(
     if frame is None:
         return None
     if rows is None:
-        distinct = frame[list(keys)].drop_duplicates() if keys else frame.iloc[:1][[]]
-        rows = [dict(zip(keys, values, strict=True)) for values in distinct.itertuples(index=False)]
+        distinct = frame[list(keys)].drop_duplicates().itertuples(index=False)
+        rows = [dict(zip(keys, values, strict=True)) for values in distinct]
     body = []
     for where in rows:
         cells = [Cell(_text(where.get(key, ""))) for key in keys]

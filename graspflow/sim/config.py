@@ -104,6 +104,11 @@ class SimulateConfig(StrictModel):
             raise ValueError(f"friction {friction} is outside (0, 2]")
         return friction
 
+    @property
+    def needs_policies(self) -> bool:
+        """Whether a trial preshapes by map's robot_policies (mode policy, in the grid or the sweeps)."""
+        return "policy" in self.modes or (self.sweeps is not None and self.sweeps.mode == "policy")
+
     def object_specs(self, hand: str | None = None):
         """The objects to grasp (with ``hand``, that hand's: the shared ones, then its own), checked
         (unknown names, bad sizes, masses or frictions: ConfigError)."""

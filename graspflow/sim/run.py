@@ -161,8 +161,7 @@ def trial_jobs(
 ) -> list[TrialJob]:
     """The Table I grid (every hand, object and mode, each policy k and enveloping only, times the jitter
     samples), then the sweeps (one grasp per hand and object while the object's friction or mass changes)."""
-    needs_policy = "policy" in cfg.modes or (cfg.sweeps is not None and cfg.sweeps.mode == "policy")
-    if needs_policy and policies is None:
+    if cfg.needs_policies and policies is None:
         raise InputError("simulate: mode policy needs map's robot_policies", hint="run the map stage with policies")
     modes = [("policy", k) for k in cfg.policy_k] * ("policy" in cfg.modes) + [("enveloping", 0)] * (
         "enveloping" in cfg.modes

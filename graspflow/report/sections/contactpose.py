@@ -17,13 +17,20 @@ PAPER = [
     "grasped a banana, a wooden block and a lemon with postures from PC1 and PC2 (Fig. 7).",
 ]
 SEED_001_OBJECTS = ("banana", "wooden_block", "lemon")
+# the tables this section reads (the report stage declares them as its inputs)
+TABLES = {
+    "fit": ("keypoint_angles",),
+    "decompose": ("keypoint_synergies", "keypoint_pca_variance"),
+    "map": ("robot_synergies",),
+    "simulate": ("grasps",),
+}
 
 
 def build(inputs: SectionInputs) -> Section:
     section = Section("seed001", TITLE, METHOD, PAPER)
     artifacts = inputs.artifacts
-    describe_run(section, inputs, {"fit": ("keypoint_angles",)})
-    ok = describe_run(section, inputs, {"decompose": ("keypoint_synergies", "keypoint_pca_variance")})
+    describe_run(section, inputs, {"fit": TABLES["fit"]})
+    ok = describe_run(section, inputs, {"decompose": TABLES["decompose"]})
     section.ran.append(
         "The virtual lab's ContactPose recordings (JSON keypoints of both hands) were ingested, turned into "
         "joint angles by the fit stage's keypoint model (keypoint_angles), and decomposed as a second posture "
@@ -57,7 +64,7 @@ def build(inputs: SectionInputs) -> Section:
                 "figures/keypoint_ica_posture_strips.png": "The first three ICA components (Figs. 4, 5)",
             },
         )
-    if describe_run(section, inputs, {"map": ("robot_synergies",)}):
+    if describe_run(section, inputs, {"map": TABLES["map"]}):
         section.tables.append(
             artifact_table(
                 artifacts,

@@ -21,13 +21,15 @@ PAPER = [
     "large diameter, thumb-index, adducted thumb and light tool. Fig. 5 compares the delta errors with those of a "
     "5-PC PCA: the share of postures reconstructed with delta <= 0.5 is similar.",
 ]
+# the tables this section reads (the report stage declares them as its inputs)
+TABLES = {"fit": ("residuals",), "taxonomy": ("eigenspaces", "assignments", "scores")}
 
 
 def build(inputs: SectionInputs) -> Section:
     section = Section("seed000", TITLE, METHOD, PAPER)
     artifacts = inputs.artifacts
-    fit_ok = describe_run(section, inputs, {"fit": ("residuals",)})
-    tax_ok = describe_run(section, inputs, {"taxonomy": ("eigenspaces", "assignments", "scores")})
+    fit_ok = describe_run(section, inputs, {"fit": TABLES["fit"]})
+    tax_ok = describe_run(section, inputs, {"taxonomy": TABLES["taxonomy"]})
     section.ran.append(
         "The virtual lab's marker recordings (C3D, both subjects, both sessions) went through ingest, the "
         "per-subject calibration and the EKF fit with soft-tissue compensation, at the full recording rate; the "

@@ -21,6 +21,8 @@ PAPER = [
     "(Table II medians 4.9, 15.8, 51.6 and 92.4 N). Table I: the cuboid, cylinder, receiver, markers and handle "
     "were graded 4 to 3 with 2 or 3 primitives, the mouse 2, the CD case 1 and the glass 0.",
 ]
+# the tables this section reads (the report stage declares them as its inputs)
+TABLES = {"decompose": ("temporal_rmse", "temporal_milestones"), "simulate": ("grasps", "sweeps")}
 
 
 def build(inputs: SectionInputs) -> Section:
@@ -33,7 +35,7 @@ def build(inputs: SectionInputs) -> Section:
         "lift and pulls in six directions ramped until the object slips; the weakest direction's slip force gives "
         "the grade on Table II's bands."
     )
-    if describe_run(section, inputs, {"decompose": ("temporal_rmse", "temporal_milestones")}):
+    if describe_run(section, inputs, {"decompose": TABLES["decompose"]}):
         add_comparisons(section, inputs, "seed002_rmse")
         section.tables.append(
             rmse_by_primitives(artifacts, "Fig. 3 as numbers: reconstruction error of the demonstrations")

@@ -16,6 +16,8 @@ PAPER = [
     "alone: NMSE of all and of the predicted modalities, the contact-centroid error in pixels and the fingertip "
     "error in millimetres (22-52 mm on the test objects).",
 ]
+# the tables this section reads (the report stage declares them as its inputs)
+TABLES = {"decompose": ("multimodal_table1", "multimodal_table2")}
 
 
 def build(inputs: SectionInputs) -> Section:

@@ -17,6 +17,8 @@ PAPER = [
     "kinaesthetic demonstrations. There is no ground truth for their angles: the figures are fit residuals and "
     "the temporal synergies' reconstruction error, beside seed 002's values.",
 ]
+# the real run's tables this section reads (the report stage declares them as its inputs)
+TABLES = {"fit": ("residuals", "keypoint_residuals"), "decompose": ("temporal_rmse",)}
 NOT_MARKERS = ("subject", "session", "trial", "frame", "time_s", "hand")
 
 
@@ -33,7 +35,7 @@ def build(inputs: SectionInputs) -> Section:
         "configs/real_recordings.yaml ingested the three recordings, fitted the Qualisys hand (its own marker "
         "layout, looser offset priors) and the ContactPose keypoints, and decomposed the iCub demonstrations."
     )
-    for stage, tables in (("fit", ("residuals", "keypoint_residuals")), ("decompose", ("temporal_rmse",))):
+    for stage, tables in TABLES.items():
         section.artifacts += real.tables_used(stage, *tables)
         section.missing += real.missing(stage, *tables)
     if real.has("fit", "residuals"):

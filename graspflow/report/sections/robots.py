@@ -16,6 +16,8 @@ PAPER = [
     "iCub hand and an RBO Hand 3 approximation, by each hand's joint table, by fingertip positions (damped least "
     "squares) and by wrist-to-tip vectors with a pinch term (DexPilot). The papers give no retargeting errors.",
 ]
+# the tables this section reads (the report stage declares them as its inputs)
+TABLES = {"map": ("retarget_errors", "robot_grasp_types")}
 
 
 def build(inputs: SectionInputs) -> Section:
@@ -26,7 +28,7 @@ def build(inputs: SectionInputs) -> Section:
         "mirrored) onto every configured hand with every configured method; human fingertips are the ends of the "
         "fitted model's distal segments in the palm frame, scaled by each hand's fixed middle-finger ratio."
     )
-    if describe_run(section, inputs, {"map": ("retarget_errors", "robot_grasp_types")}):
+    if describe_run(section, inputs, {"map": TABLES["map"]}):
         section.tables.append(
             artifact_table(
                 artifacts,
