@@ -50,7 +50,15 @@ def grow_once(space: Eigenspace, X: np.ndarray, candidates: np.ndarray, limits: 
         space.growing = False
         return "exhausted"
     code, total, scatter, d, rho, mean, basis = _grown(
-        X, candidates, space.size, space.total, space.scatter, space.dimension, limits.rho_upgrade, limits.rho_accept
+        X,
+        candidates,
+        space.size,
+        space.total,
+        space.scatter,
+        space.dimension,
+        limits.rho_upgrade,
+        limits.rho_accept,
+        limits.max_dimension,
     )
     if code == _REVERTED:
         space.growing = False

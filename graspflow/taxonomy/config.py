@@ -24,12 +24,28 @@ class EigenspaceSettings(StrictModel):
     rho_accept: PositiveFloat = Field(1.0, description="rho_th1 / sigma (Table 2)")
     k3: PositiveFloat = Field(1.1, description="K3/K0 (Table 2)")
     k2: PositiveFloat | None = Field(None, description="K2/K0; default 1 / joints per posture (1/24, Table 3)")
+    unification: Literal["movements", "postures"] = Field(
+        "movements",
+        description="final unification (3.3.3): each movement to one eigenspace, or each posture to its best "
+        "one (the paper's reading)",
+    )
+    max_dimension: PositiveInt | None = Field(
+        2, description="no dimension upgrade beyond it; null: up to the number of joints (the paper's reading)"
+    )
     tol: float = Field(1e-3, ge=0.0, description="stop when at most tol * postures eigenspaces took a new posture")
     max_cycles: PositiveInt = 200
     n_jobs: int = Field(-1, description="threads that grow eigenspaces in parallel (-1: all cores); same result")
 
 
 class NamingSettings(StrictModel):
+    offset: Literal["none", "fitted"] = Field(
+        "fitted",
+        description="fitted: before naming, shift all of a subject's eigenspaces by one posture offset that "
+        "brings them closest to their references (a glove's calibration bias); none: raw angles (the paper's reading)",
+    )
+    offset_prior: PositiveFloat = Field(
+        3.0, description="weight of 'no offset', in eigenspaces (how many it takes to pull the offset away)"
+    )
     max_distance_deg: PositiveFloat | None = Field(
         20.0,
         description="an eigenspace whose nearest reference differs by more than this per joint (RMS) is "

@@ -65,6 +65,11 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
     k2 : K2/K0; ``None`` = 1 / n_features (1/24 for 24-joint postures, 3.3.2).
     max_cycles : safety bound on grow-reduce-select cycles.
     growth_iterations : growing iterations per cycle; ``None`` grows every eigenspace until it stops.
+    unification : "movements" (default): at the final unification (3.3.3) a movement goes to one eigenspace
+        as a whole; "postures": each posture goes to the eigenspace that reconstructs it best (the paper's
+        reading). Without ``groups`` in ``fit`` postures are unified one by one.
+    max_dimension : no dimension upgrade (3.1.2.1) beyond it, 2 by default (seed 000 finds "few 1-D or 2-D
+        simple linear spaces"); ``None``: up to the number of joints, the paper's reading.
     tol : the cycle stops when at most ``tol * n_samples`` eigenspaces took a posture they had never held
         and the selection removed none (tol = 0: the paper's "no eigenspace can further be grown"; the
         last cycles before that only shuffle a few postures between order-0 eigenspaces).
@@ -93,6 +98,8 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         max_cycles: int = 200,
         growth_iterations: int | None = None,
         tol: float = 1e-3,
+        unification: str = "movements",
+        max_dimension: int | None = 2,
         n_jobs: int | None = None,
     ):
         self.seed_scope = seed_scope
@@ -107,6 +114,8 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         self.max_cycles = max_cycles
         self.growth_iterations = growth_iterations
         self.tol = tol
+        self.unification = unification
+        self.max_dimension = max_dimension
         self.n_jobs = n_jobs
 
     _parameter_constraints: ClassVar[dict] = {
@@ -118,6 +127,8 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         "max_cycles": [_COUNT],
         "growth_iterations": [_COUNT, None],
         "tol": [Interval(Real, 0, None, closed="left")],
+        "unification": [StrOptions({"postures", "movements"})],
+        "max_dimension": [_COUNT, None],
         "n_jobs": [Integral, None],
     }
 
@@ -132,6 +143,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
             rho_accept=self.rho_accept * sigma,
             k3=self.k3,
             k2=1.0 / X.shape[1] if self.k2 is None else float(self.k2),
+            max_dimension=X.shape[1] if self.max_dimension is None else min(self.max_dimension, X.shape[1]),
         )
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -139,6 +151,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         """Fit on postures ``X`` (n_samples, n_features); ``groups`` labels the movement of each row
         (rows of one movement consecutive and in time order) so that seeds never straddle two movements."""
         X = validate_data(self, X, dtype=np.float64, ensure_min_samples=2)
+        movements = None if groups is None or self.unification == "postures" else np.asarray(groups)
         groups = np.zeros(len(X), dtype=np.int64) if groups is None else np.asarray(groups)
         if len(groups) != len(X):
             raise ValueError(f"groups has {len(groups)} entries for {len(X)} postures")
@@ -181,7 +194,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
                     ConvergenceWarning,
                     stacklevel=2,
                 )
-        spaces = unify(spaces, X, limits)
+        spaces = unify(spaces, X, limits, movements)
         self.sigma_ = limits.sigma
         self.thresholds_ = limits
         self.n_cycles_ = len(history)

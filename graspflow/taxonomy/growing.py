@@ -125,7 +125,7 @@ _ACCEPTED, _UPGRADED, _REVERTED = 0, 1, 2
 
 
 @njit(cache=True)
-def _grown(X, rows, count, total, scatter, dimension, rho_upgrade, rho_accept):
+def _grown(X, rows, count, total, scatter, dimension, rho_upgrade, rho_accept, max_dimension):
     """The accept / upgrade / revert test of 3.1.2.1 for ``rows`` entering a space of ``count`` members
     with sums ``total`` and ``scatter`` at ``dimension``: returns (code, new sums, dimension, rho, mean,
     basis). rho(d)^2 (Eq. 2) is the variance left after the first d principal directions; an order-0
@@ -147,7 +147,7 @@ def _grown(X, rows, count, total, scatter, dimension, rho_upgrade, rho_accept):
     code, d = _ACCEPTED, dimension
     if dimension == 0 or not rho[dimension] < rho_upgrade:
         # rho(d) >= rho_th2: try one more direction, accepted if it brings rho under rho_th1
-        if dimension + 1 <= min(n - 1, n_features) and rho[dimension + 1] < rho_accept:
+        if dimension + 1 <= min(n - 1, n_features, max_dimension) and rho[dimension + 1] < rho_accept:
             code, d = _UPGRADED, dimension + 1
         else:
             return _REVERTED, total, scatter, dimension, 0.0, mean, empty
@@ -178,7 +178,8 @@ def grow(
     members, held, total, scatter, dimension, rho, mean, basis, counts, stopped = _grow_until_stopped(
         X, blocks.points, blocks.order, blocks.position, blocks.start, blocks.centres, blocks.radii, inside, seen,
         space.members, held, space.total, space.scatter, space.dimension, space.rho, space.mean, space.basis,
-        limits.delta, limits.rho_upgrade, limits.rho_accept, 2**62 if max_steps is None else max_steps,
+        limits.delta, limits.rho_upgrade, limits.rho_accept, limits.max_dimension,
+        2**62 if max_steps is None else max_steps,
     )  # fmt: skip
     space.members, space.held, space.total, space.scatter = members, held, total, scatter
     space.dimension, space.rho, space.mean, space.basis = int(dimension), float(rho), mean, basis
@@ -192,7 +193,7 @@ _scratch = threading.local()  # per thread: membership masks that the growing ke
 @njit(cache=True, nogil=True)
 def _grow_until_stopped(
     X, points, order, position, start, centres, radii, inside, seen, members, held, total, scatter, dimension, rho,
-    mean, basis, delta_th, rho_upgrade, rho_accept, max_steps,
+    mean, basis, delta_th, rho_upgrade, rho_accept, max_dimension, max_steps,
 ):  # fmt: skip
     inside[position[members]] = True  # by position in block order, as the search reads it
     seen[held] = True
@@ -205,7 +206,7 @@ def _grow_until_stopped(
             counts[_EXHAUSTED] += 1
             stopped = True
             break
-        step = _grown(X, chosen, size, total, scatter, dimension, rho_upgrade, rho_accept)
+        step = _grown(X, chosen, size, total, scatter, dimension, rho_upgrade, rho_accept, max_dimension)
         if step[0] == _REVERTED:
             counts[_REVERTED] += 1
             stopped = True

@@ -100,23 +100,56 @@ def load_references(name_or_path: str, base_dir: Path | None = None) -> Referenc
 
 
 def distances_to_segment(references: np.ndarray, mean: np.ndarray, basis: np.ndarray, low, high) -> np.ndarray:
-    """Distance of each reference posture to the part of an eigenspace its members occupy.
+    """Distance of each reference posture to the part of an eigenspace its members occupy (see
+    :func:`_offsets_to_segment`)."""
+    return np.sqrt(np.nansum(_offsets_to_segment(references, mean, basis, low, high) ** 2, axis=1))
+
+
+def _offsets_to_segment(references: np.ndarray, mean: np.ndarray, basis: np.ndarray, low, high) -> np.ndarray:
+    """Each reference posture minus its nearest point on the part of an eigenspace its members occupy (NaN
+    on the joints the references do not fix).
 
     The reference is projected onto the eigenspace and its coordinates clipped to the members' range,
     so that a line through the open hand does not claim every closed grasp lying on its extension.
-    Joints a reference does not fix (NaN: the wrist) are free: the distance is over the joints it fixes,
+    Joints a reference does not fix (NaN: the wrist) are free: the difference is over the joints it fixes,
     the projection a least-squares fit of the eigenspace to those joints.
     """
     fixed = np.all(np.isfinite(references), axis=0)
     if not fixed.any():
         raise ValueError("the reference postures share no joint with the eigenspace")
     refs, mean, basis = references[:, fixed], mean[fixed], np.atleast_2d(basis)[:, fixed]
+    out = np.full(references.shape, np.nan)
     if basis.shape[0] == 0:
-        return np.linalg.norm(refs - mean, axis=1)
+        out[:, fixed] = refs - mean
+        return out
     if fixed.all():  # an orthonormal basis: the projection is the least-squares fit
         coordinates = (refs - mean) @ basis.T
     else:
         coordinates = np.linalg.lstsq(basis.T, (refs - mean).T, rcond=None)[0].T
     coordinates = np.clip(coordinates, low, high)
-    nearest = mean + coordinates @ basis
-    return np.linalg.norm(refs - nearest, axis=1)
+    out[:, fixed] = refs - (mean + coordinates @ basis)
+    return out
+
+
+def fitted_offset(
+    references: np.ndarray, segments: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]], prior: float
+) -> np.ndarray:
+    """One posture offset for all of a subject's eigenspaces that brings them closest to their nearest
+    references: a glove calibrated with a bias reads every grasp shifted by the same angles.
+
+    Alternates between naming each shifted segment (mean, basis, low, high) after its nearest reference
+    and the offset that minimises the squared distances to those references plus ``prior`` times its own
+    square: ``prior`` counts as that many segments that want no offset, so that a few eigenspaces cannot
+    pull it far. Joints the references do not fix keep offset 0."""
+    offset = np.zeros(references.shape[1])
+    for _ in range(50):
+        wanted = []
+        for mean, basis, low, high in segments:
+            gaps = _offsets_to_segment(references, mean + offset, basis, low, high)
+            wanted.append(gaps[np.argmin(np.nansum(gaps**2, axis=1))] + offset)
+        updated = np.nan_to_num(np.sum(wanted, axis=0) / (len(segments) + prior))
+        moved = np.max(np.abs(updated - offset))
+        offset = updated
+        if moved < 1e-6:
+            break
+    return offset

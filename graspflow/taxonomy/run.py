@@ -15,7 +15,7 @@ from graspflow.io.artifacts import Column, Table
 from graspflow.postures import choose_joints, movement_postures, restrict_to_sources
 from graspflow.taxonomy.config import TaxonomyConfig
 from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
-from graspflow.taxonomy.references import ReferenceSet, distances_to_segment
+from graspflow.taxonomy.references import ReferenceSet, distances_to_segment, fitted_offset
 from graspflow.taxonomy.subspaces import rho_by_dimension
 
 IDENTITY = ["subject", "session", "trial", "frame"]
@@ -128,9 +128,15 @@ def analyse_subject(
         members = model.members_[j]
         own = (X[members] - model.means_[j]) @ model.bases_[j].T
         coordinates[members, : model.dimensions_[j]] = own
-        low, high = own.min(axis=0), own.max(axis=0)
-        ranges.append((low, high))
-        distance = distances_to_segment(matrix, model.means_[j], model.bases_[j], low, high)
+        ranges.append((own.min(axis=0), own.max(axis=0)))
+    segments = [(m, b, low, high) for m, b, (low, high) in zip(model.means_, model.bases_, ranges, strict=True)]
+    offset = np.zeros(len(joints))
+    if cfg.naming.offset == "fitted" and segments:
+        offset = fitted_offset(matrix, segments, cfg.naming.offset_prior)
+    offset_deg = float(np.rad2deg(np.sqrt(np.mean(offset[np.all(np.isfinite(matrix), axis=0)] ** 2))))
+    for j, (mean, basis, low, high) in enumerate(segments):
+        members = model.members_[j]
+        distance = distances_to_segment(matrix, mean + offset, basis, low, high)
         order = np.argsort(distance)
         best, second = references.entries[order[0]], references.entries[order[1]]
         # A name says which classical type the eigenspace is; none is close when even the nearest reference
@@ -152,6 +158,7 @@ def analyse_subject(
             "distance_per_joint_deg": per_joint_deg,
             "second_label": second.name,
             "second_distance": float(distance[order[1]]),
+            "naming_offset_deg": offset_deg,
         }
         if has_truth:
             majority, purity = _majority(true[members])
@@ -162,8 +169,7 @@ def analyse_subject(
                 row["true_dimension"] = int(family_dimensions.get(majority, -1))
                 row["resolved_dimension"] = resolved[majority]
         rows.append(row)
-        basis = np.vstack([model.means_[j], model.bases_[j]])
-        for k, vector in enumerate(basis):
+        for k, vector in enumerate(np.vstack([mean, basis])):
             basis_rows.append(
                 {
                     "subject": subject,
@@ -234,6 +240,9 @@ _COLUMNS = {
         "taxonomy_source": Column("", "the taxonomy the reference belongs to (cutkosky1989, feix2016)"),
         "second_label": Column("", "the second nearest reference posture"),
         "second_distance": Column("rad", "distance to the second nearest reference"),
+        "naming_offset_deg": Column(
+            "deg", "RMS per joint of the subject's offset fitted before naming (naming.offset: fitted), else 0"
+        ),
         "true_label": Column("", "most common true grasp type of its postures (truth: lab)"),
         "purity": Column("", "fraction of its postures from its most common true grasp type"),
         "name_matches_truth": Column("", "the taxonomy label is (an alias of) the true grasp type"),

@@ -15,7 +15,14 @@ import scipy.sparse as sp
 from joblib import effective_n_jobs
 from numba import njit
 
-from graspflow.taxonomy.subspaces import Eigenspace, Thresholds, _squared_delta, lower_dimension, refit
+from graspflow.taxonomy.subspaces import (
+    Eigenspace,
+    Thresholds,
+    _squared_delta,
+    lower_dimension,
+    reconstruction_errors,
+    refit,
+)
 
 
 def _stacked(spaces: list[Eigenspace]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -193,25 +200,67 @@ def select_eigenspaces(spaces: list[Eigenspace], X: np.ndarray, limits: Threshol
     return [spaces[j] for j in keep]
 
 
-def unify(spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds) -> list[Eigenspace]:
-    """Final selection and unification (3.3.3): discard order-0 eigenspaces, then give every posture to the
-    one eigenspace (among those holding it) that reconstructs it best; as after the datapoint reduction,
-    an eigenspace that lost postures is lowered in dimension where the thresholds allow."""
+def unify(
+    spaces: list[Eigenspace], X: np.ndarray, limits: Thresholds, groups: np.ndarray | None = None
+) -> list[Eigenspace]:
+    """Final selection and unification (3.3.3): discard order-0 eigenspaces, then give every posture to one
+    eigenspace at most; as after the datapoint reduction, an eigenspace that lost postures is lowered in
+    dimension where the thresholds allow.
+
+    Without ``groups`` each posture goes to the eigenspace (among those holding it) that reconstructs it
+    best, the paper's reading. With ``groups`` (the movement of each posture) a movement goes to one
+    eigenspace as a whole: :func:`movement_owners` chooses it, and the movement's postures within delta_th
+    of it become its members (the rest belong to none)."""
     spaces = [s for s in spaces if s.dimension > 0]
     if not spaces:
         return spaces
     owner, point, error = member_errors(spaces, X)
-    order = np.lexsort((error, point))
-    point_sorted = point[order]
-    best = order[np.r_[True, point_sorted[1:] != point_sorted[:-1]]]
+    if groups is None:
+        order = np.lexsort((error, point))
+        point_sorted = point[order]
+        best = order[np.r_[True, point_sorted[1:] != point_sorted[:-1]]]
+        assigned = [np.sort(point[best][owner[best] == j]) for j in range(len(spaces))]
+    else:
+        assigned = movement_members(spaces, X, limits, groups, owner, point)
     out = []
-    for j, space in enumerate(spaces):
-        members = np.sort(point[best][owner[best] == j])
+    for space, members in zip(spaces, assigned, strict=True):
         if len(members) <= space.dimension:  # too few postures left to span its directions
             continue
-        changed = len(members) != space.size
+        changed = len(members) != space.size or not np.array_equal(members, space.members)
         space.members = members
         space = lower_dimension(space, X, limits) if changed else refit(space, X)
         if space.dimension > 0:
             out.append(space)
     return out
+
+
+def movement_members(
+    spaces: list[Eigenspace],
+    X: np.ndarray,
+    limits: Thresholds,
+    groups: np.ndarray,
+    owner: np.ndarray,
+    point: np.ndarray,
+) -> list[np.ndarray]:
+    """Each movement's eigenspace and the postures it gives it (unification by movement).
+
+    A movement goes to the eigenspace that holds the most of its postures after the cycles (ties: the
+    smaller summed squared delta over the whole movement); of its postures, those within delta_th of that
+    eigenspace are its members. Seed 000 keeps eigenspaces "as we are interested in movements rather
+    than just static posture classification": a movement is one grasp, and its postures belong together.
+    """
+    _, movement = np.unique(groups, return_inverse=True)
+    n_movements, n_spaces = movement.max() + 1, len(spaces)
+    votes = np.zeros((n_movements, n_spaces))
+    np.add.at(votes, (movement[point], owner), 1.0)
+    errors = np.stack([reconstruction_errors(X, s) for s in spaces], axis=1)  # (n_samples, n_spaces)
+    squared = np.zeros((n_movements, n_spaces))
+    np.add.at(squared, movement, errors**2)
+    # Most votes first; among equal votes the smaller squared error (scaled below one vote).
+    score = votes - squared / (squared.max() + 1.0) * 0.5
+    chosen = np.argmax(score, axis=1)
+    held = votes.max(axis=1) > 0
+    rows = np.arange(len(X))
+    target = chosen[movement]
+    inside = held[movement] & (errors[rows, target] < limits.delta)
+    return [np.flatnonzero(inside & (target == j)) for j in range(n_spaces)]

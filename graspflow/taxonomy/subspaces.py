@@ -45,6 +45,7 @@ class Thresholds:
     k3: float  # K3/K0
     k2: float  # K2/K0, cost of one coefficient
     k1: float = 1.0  # K1/K0, cost of one eigendirection (= one posture, seed 000 after Eq. 4)
+    max_dimension: int = 2**31  # no dimension upgrade beyond it
 
 
 SIGMA_NORMS = ("mean_variance", "spectral", "frobenius")

@@ -1,0 +1,133 @@
+"""The readings Multiple Eigenspaces takes where seed 000 leaves room, each against the paper's reading
+on data where the difference matters: grasps that overlap and share one synergy subspace as in real
+glove recordings (``tests/taxonomy_synthetic.py``), and the real iCub Grasp Dataset."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.cluster import KMeans
+from sklearn.metrics import normalized_mutual_info_score
+
+from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
+from graspflow.taxonomy.run import _impure_share, _purity
+from graspflow.taxonomy.selection import unify
+from graspflow.taxonomy.subspaces import Eigenspace, Thresholds, refit
+from tests.taxonomy_synthetic import synergy_grasps
+
+PAPER = {"unification": "postures", "max_dimension": None}
+
+
+def _scores(model: MultipleEigenspaces, truth: np.ndarray) -> tuple[float, float, float]:
+    kept = model.labels_ >= 0
+    found = model.labels_[kept]
+    return (
+        _purity(truth[kept], found),
+        normalized_mutual_info_score(truth[kept], found),
+        _impure_share(truth, model.labels_),
+    )
+
+
+def test_unification_by_movement_keeps_each_grasp_in_one_eigenspace():
+    """Grasps that start from one open hand: unified posture by posture, the open postures of one grasp
+    end in another grasp's eigenspace (measured purity 0.78-0.90, NMI 0.51-0.66 over three draws);
+    unified by movement, purity 0.86-1.00 and NMI 0.71-0.89, with every movement in one eigenspace."""
+    for seed in range(3):
+        X, truth, movements = synergy_grasps(seed=seed, movements=15)
+        paper = MultipleEigenspaces(unification="postures").fit(X, groups=movements)
+        ours = MultipleEigenspaces().fit(X, groups=movements)
+        paper_purity, paper_nmi, _ = _scores(paper, truth)
+        purity, nmi, impure = _scores(ours, truth)
+        assert purity >= paper_purity + 0.04 and nmi >= paper_nmi + 0.15
+        assert impure == 0.0
+        for movement in np.unique(movements):
+            held = ours.labels_[movements == movement]
+            assert len(np.unique(held[held >= 0])) <= 1
+
+
+def test_unify_gives_a_movement_to_the_eigenspace_holding_most_of_it():
+    """Three postures of movement 1 lie on line A, five on line B; by movement all of them that are within
+    delta_th of B go to B, and the one far from B belongs to none."""
+    t = np.linspace(0.0, 1.0, 10)
+    line_a = np.c_[t, np.zeros(10), np.zeros(10)]
+    line_b = np.c_[np.zeros(10), t, np.full(10, 0.3)]
+    lifted = line_a[:3] + np.array([0.0, 0.0, 0.2])
+    straddling = np.vstack([lifted, line_b[2:7], [[0.0, 3.0, 3.0]]])  # the last: far from both
+    X = np.vstack([line_a, line_b, straddling])
+    groups = np.r_[np.zeros(10), np.full(10, 2), np.ones(len(straddling))].astype(int)
+    limits = Thresholds(sigma=0.2, delta=0.4, rho_upgrade=0.24, rho_accept=0.2, k3=1.1, k2=1 / 3)
+    a = refit(Eigenspace(np.r_[0:10, 20:23], 1), X)
+    b = refit(Eigenspace(np.r_[10:20, 23:28], 1), X)
+    by_posture = unify(
+        [refit(Eigenspace(a.members.copy(), 1), X), refit(Eigenspace(b.members.copy(), 1), X)], X, limits
+    )
+    assert set(range(20, 23)) <= set(by_posture[0].members)  # the paper's reading splits movement 1
+    out = unify([a, b], X, limits, groups)
+    assert list(out[0].members) == list(range(10))
+    assert list(out[1].members) == [*range(10, 20), *range(20, 28)]  # all but the far posture 28
+
+
+def test_the_dimension_cap_keeps_one_eigenspace_from_holding_every_grasp():
+    """Held grasps in a 3-D synergy subspace: without a cap one eigenspace of dimension 4 takes 90 % of the
+    postures at purity 0.19 (measured); capped at 2, none holds more than a fifth and none is impure."""
+    X, truth, movements = synergy_grasps(
+        seed=3, movements=20, synergies=3, separation_deg=25.0, start_deg=2.0, timing=1.3
+    )
+    held = np.tile(np.arange(20), len(X) // 20) >= 10  # the second half of each closing
+    X, truth, movements = X[held], truth[held], movements[held]
+    paper = MultipleEigenspaces(**PAPER).fit(X, groups=movements)
+    largest = int(np.argmax([len(m) for m in paper.members_]))
+    assert paper.dimensions_[largest] > 2 and len(paper.members_[largest]) > 0.5 * len(X)
+    assert _impure_share(truth, paper.labels_) > 0.5
+    ours = MultipleEigenspaces().fit(X, groups=movements)
+    assert ours.dimensions_.max() <= 2
+    assert max(len(m) for m in ours.members_) < 0.2 * len(X)
+    purity, _, impure = _scores(ours, truth)
+    assert impure <= 0.1 and purity >= _scores(paper, truth)[0] + 0.3
+
+
+def test_on_the_real_icub_grasps_the_readings_group_objects_better_than_the_paper_and_kmeans(shared_data):
+    """The iCub Grasp Dataset's 9 encoders over every time slice, labelled by object (10 objects, several
+    grasped alike, so two eigenspaces cannot be pure): measured NMI 0.36 with the paper's reading and 0.46
+    with graspflow's (purity 0.36 and 0.34, postures kept 0.52 and 0.59), k-means 0.28 at the same number
+    of clusters."""
+    from graspflow.io.icub import find_icub_files, read_icub_grasp
+
+    grasps = [read_icub_grasp(p) for p in find_icub_files(shared_data / "icub_grasp" / "iCubGraspDataset")]
+    X = np.deg2rad(np.vstack([g.encoders_deg for g in grasps]))
+    truth = np.concatenate([[g.object] * len(g.encoders_deg) for g in grasps])
+    movements = np.concatenate([[k] * len(g.encoders_deg) for k, g in enumerate(grasps)])
+    paper = MultipleEigenspaces(**PAPER).fit(X, groups=movements)
+    ours = MultipleEigenspaces().fit(X, groups=movements)
+    kmeans = KMeans(ours.n_eigenspaces_, n_init=10, random_state=0).fit_predict(X)
+    kept = ours.labels_ >= 0
+    _, nmi, _ = _scores(ours, truth)
+    assert nmi >= _scores(paper, truth)[1] + 0.06
+    assert nmi >= normalized_mutual_info_score(truth[kept], kmeans[kept]) + 0.1
+
+
+def test_a_fitted_offset_names_grasps_read_through_a_biased_glove_calibration():
+    """Eight reference grasps seen through a calibration that reads every flexion 12 deg too high: named
+    by raw distance, most of them take another type's name; after the fitted offset all are named right."""
+    from graspflow.hand.joints import INNER_HAND_JOINTS
+    from graspflow.taxonomy.references import distances_to_segment, fitted_offset, load_references
+
+    references = load_references("cutkosky1989")
+    matrix = references.matrix(INNER_HAND_JOINTS)
+    rng = np.random.default_rng(0)
+    chosen = rng.choice(len(references.entries), 8, replace=False)
+    bias = np.deg2rad(12.0) * np.array([j.endswith("_flex") for j in INNER_HAND_JOINTS])
+    segments = []
+    for k in chosen:
+        direction = rng.standard_normal(len(INNER_HAND_JOINTS))
+        direction /= np.linalg.norm(direction)
+        segments.append((matrix[k] + bias, direction[None], np.array([-0.05]), np.array([0.05])))
+
+    def names(offset):
+        return [int(np.argmin(distances_to_segment(matrix, m + offset, b, lo, hi))) for m, b, lo, hi in segments]
+
+    raw = names(np.zeros(len(INNER_HAND_JOINTS)))
+    assert np.mean(np.array(raw) == chosen) <= 0.5
+    offset = fitted_offset(matrix, segments, prior=3.0)
+    assert names(offset) == list(chosen)
+    # the prior pulls the estimate towards zero by prior / (segments + prior)
+    np.testing.assert_allclose(-offset, bias * 8 / 11, atol=np.deg2rad(1.0))
