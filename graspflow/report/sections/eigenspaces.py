@@ -109,7 +109,11 @@ def build(inputs: SectionInputs) -> Section:
         "truth, which the paper could only inspect by eye; the number of named types therefore follows the lab's "
         "type list rather than two real subjects' habits. The fit runs on every 480 Hz frame instead of 15 Hz, and "
         "the delta errors are in radians of the 24 joints, as the paper's sigma from the data's covariance implies; "
-        "the fit's angle error against the lab's truth is tracked by make bench (fit_lab_rmse_deg)."
+        "the fit's angle error against the lab's truth is tracked by make bench (fit_lab_rmse_deg). Three readings "
+        "differ from the paper's, for real glove recordings (docs/taxonomy.md): a movement is unified into one "
+        "eigenspace as a whole, no eigenspace grows beyond 2 dimensions, and a subject's eigenspaces are named after "
+        "one fitted posture offset; unification: postures, max_dimension: null and naming.offset: none restore the "
+        "paper's reading."
     )
     return section
 
