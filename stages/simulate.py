@@ -9,8 +9,11 @@ from graspflow.robot.registry import hand_spec, locate_model
 from graspflow.sim.config import SimulateConfig
 from graspflow.sim.figures import FIGURES
 from graspflow.sim.run import HandSource, grasp_grid
+from graspflow.sim.snapshots import snapshot_sheet
 from graspflow.sim.sweeps import sweep_table
 from stages.common import single_stage_app
+
+SNAPSHOTS = "renders/snapshots.png"
 
 
 def _menagerie_root(config):
@@ -28,6 +31,18 @@ def reads(config) -> list[Input]:
     return items + [FileInput(f) for f in files if f is not None]
 
 
+def _snapshot_sheet(ctx: StageContext, grasps, snapshots: dict) -> str:
+    """Draw the snapshots into ``renders/snapshots.png``; the summary's line on it."""
+    images = {key: image for key, image in snapshots.items() if not isinstance(image, str)}
+    if not images:
+        reasons = {image for image in snapshots.values() if isinstance(image, str)}
+        return f"snapshots skipped: {'; '.join(sorted(reasons)) or 'no enveloping-only trial'}"
+    nominal = grasps[(grasps["sweep"] == "") & (grasps["mode"] == "enveloping") & (grasps["jitter"] == 0)]
+    lifted = {(h, o): bool(v) for h, o, v in zip(nominal["hand"], nominal["object"], nominal["lifted"], strict=True)}
+    snapshot_sheet(ctx.output_path(SNAPSHOTS), images, lifted)
+    return f"drew {len(images)} snapshots (MuJoCo, headless OpenGL) to {SNAPSHOTS}"
+
+
 def run(ctx: StageContext) -> StageResult:
     cfg: SimulateConfig = ctx.section
     cfg.object_specs()  # bad objects fail before any hand is loaded
@@ -37,7 +52,8 @@ def run(ctx: StageContext) -> StageResult:
     sources = {name: HandSource(name, cfg.models.get(name), root) for name in cfg.hands}
     hands = {name: load_hand(name, path=cfg.models.get(name), menagerie_root=root) for name in cfg.hands}
     policies = ctx.read("map", "robot_policies") if cfg.needs_policies else None
-    grasps = grasp_grid(hands, cfg, policies, ctx.progress, seed=ctx.config.seed, sources=sources)
+    snapshots: dict = {}
+    grasps = grasp_grid(hands, cfg, policies, ctx.progress, seed=ctx.config.seed, sources=sources, snapshots=snapshots)
     own = "".join(f"; {hand} also {', '.join(names)}" for hand, names in cfg.hand_objects.items())
     summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects{own}"]
     for hand, frame in grasps[grasps["sweep"] == ""].groupby("hand", sort=False):
@@ -55,6 +71,8 @@ def run(ctx: StageContext) -> StageResult:
         "jitter": Column("", "the approach's jitter sample (seeded)"),
         "steps": Column("", "mj_step calls of the trial (up to the lifted state, then every pull's)"),
     }
+    if cfg.render:
+        summary.append(_snapshot_sheet(ctx, grasps, snapshots))
     tables = {"grasps": Table(grasps, columns)}
     if cfg.sweeps is not None:
         sweeps = sweep_table(grasps)
@@ -75,10 +93,10 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="simulate",
-    code_version="3",
+    code_version="4",
     section=SimulateConfig,
     reads=reads,
-    writes=Outputs(tables=("grasps", "sweeps")),
+    writes=Outputs(tables=("grasps", "sweeps"), files=(SNAPSHOTS,)),
     run=run,
     figures=FIGURES,
     help=(

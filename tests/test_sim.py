@@ -54,6 +54,26 @@ def test_a_pinch_slips_at_two_mu_n(squeeze_n, mu):
     assert result.slip_force_n >= result.onset_force_n
 
 
+def test_rolled_out_pulls_match_stepped_ones_on_the_pads():
+    """mujoco.rollout's six pulls from one squeezed state against six stepped ones: the same slip force
+    to one look of the ramp (0.2 N)."""
+    from graspflow.sim.pull import DIRECTIONS, rolled_out_pulls
+
+    model, data = _pads(10.0, 0.6)
+    body = model.body("object").id
+    stepped = []
+    for direction in DIRECTIONS:
+        trial = mujoco.MjData(model)
+        mujoco.mj_copyData(trial, model, data)
+        stepped.append(pull(model, trial, body, direction))
+    rolled = rolled_out_pulls(model, data, body, list(DIRECTIONS))
+    look = PullSettings().rate_n_per_s * PullSettings().check_every * model.opt.timestep
+    for a, b in zip(stepped, rolled, strict=True):
+        assert a.direction == b.direction and a.slipped == b.slipped
+        assert abs(a.slip_force_n - b.slip_force_n) <= look + 1e-9
+    assert any(p.slipped for p in rolled) and any(p.slip_force_n > 5.0 for p in rolled)
+
+
 def test_more_friction_never_lowers_the_slip_force():
     forces = [pull(*_pads(10.0, mu)[:2], 1, "+z").onset_force_n for mu in (0.3, 0.6, 0.9, 1.2)]
     assert forces == sorted(forces)
@@ -257,6 +277,12 @@ def test_simulate_stage_grades_every_hand_object_and_mode(small_map_run):
     icub = grasps[grasps.hand == "icub"]
     assert icub.enveloping_success.notna().all()  # the iCub's flexion motors envelop; the RBO's pressures do not
     assert (root / "run" / "simulate" / "figures" / "table_i.png").is_file()
+    if "snapshots skipped" not in result.output:  # a snapshot per hand and object, the lemon's too
+        from PIL import Image
+
+        with Image.open(root / "run" / "simulate" / "renders" / "snapshots.png") as sheet:
+            assert sheet.size[0] > 400 and sheet.size[1] > 200
+        assert "drew 5 snapshots" in result.output
     again = CliRunner().invoke(app, ["run", str(config)])
     assert "simulate: up to date" in again.output
 
@@ -351,6 +377,41 @@ def test_the_same_grasp_holds_more_with_friction_and_never_more_with_mass(menage
     assert len(sweeps) == 7 and (sweeps.trials == 1).all()
     held = sweeps.set_index(["sweep", "value"]).success_rate
     assert held[("friction", 1.2)] >= held[("friction", 0.3)]
+
+
+def test_a_lifted_grasp_pulled_by_rollout_grades_as_when_stepped(menagerie_root):
+    """The Allegro's cuboid grasp, its pulls stepped and rolled out (the hand's mocap target among the
+    rollout's controls, else the welded hand would snap back): every direction within one look (0.2 N),
+    the same grade."""
+    allegro = load_hand("allegro", menagerie_root=menagerie_root)
+    rotation, origin = side_approach(allegro, CUBOID)
+    results = [
+        run_trial(build_scene(allegro, CUBOID, rotation, origin), allegro, allegro.rest, TrialSettings(rollout_pulls=r))
+        for r in (False, True)
+    ]
+    stepped, rolled = (r.pulls for r in results)
+    assert len(stepped) == len(rolled) == 6
+    for a, b in zip(stepped, rolled, strict=True):
+        assert abs(a.slip_force_n - b.slip_force_n) <= 0.2 + 1e-9, (a, b)
+    assert results[0].grade == results[1].grade and results[0].lifted
+
+
+def test_a_larger_forcerange_never_weakens_the_same_grasp(menagerie_root):
+    """The Allegro's cuboid grasp with every servo limited to 0.2 N m, which the squeeze saturates; its
+    pulls with the limits raised 1.5, 2 and 4 times: the weakest slip force never falls by more than 5 %
+    (measured 9.2, 10.2, 11.2, 11.0 N), and it rises once the limit is doubled."""
+    allegro = load_hand("allegro", menagerie_root=menagerie_root)
+    rotation, origin = side_approach(allegro, CUBOID)
+    weakest = []
+    for scale in (1.0, 1.5, 2.0, 4.0):
+        scene = build_scene(allegro, CUBOID, rotation, origin)
+        scene.model.actuator_forcelimited[scene.hand_actuators] = 1
+        scene.model.actuator_forcerange[scene.hand_actuators] = [-0.2, 0.2]
+        result = run_trial(scene, allegro, allegro.rest, TrialSettings(pull_forcerange_scale=scale))
+        assert result.lifted
+        weakest.append(result.weakest_n)
+    assert all(b >= 0.95 * a for a, b in itertools.pairwise(weakest)), weakest
+    assert weakest[2] > 1.1 * weakest[0], weakest
 
 
 def test_the_same_seed_gives_the_same_grasps_and_dask_gives_joblib_s(icub):

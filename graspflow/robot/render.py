@@ -22,6 +22,7 @@ class Offscreen:
     ) -> np.ndarray:
         """An RGB image (height, width, 3) of posed ``data``, looking along ``forward`` at ``target`` from
         ``distance``; turned half round when the camera's up points against ``up_hint``."""
+        self._context.make_current()  # another context may have become current in this thread since
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         model.vis.headlight.ambient[:] = 0.45  # dark robot materials stay readable without a scene light

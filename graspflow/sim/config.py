@@ -24,6 +24,9 @@ class ObjectEntry(StrictModel):
 class PullOptions(StrictModel):
     rate_n_per_s: PositiveFloat = 20.0
     max_force_n: PositiveFloat = Field(100.0, description="a grip that holds this gets it as its slip force")
+    rollout: bool = Field(
+        False, description="roll the six pulls out together with mujoco.rollout instead of stepping each (same grades)"
+    )
 
 
 class JitterOptions(StrictModel):
@@ -78,6 +81,7 @@ class SimulateConfig(StrictModel):
     jitter: JitterOptions = Field(JitterOptions(), description="approach perturbations of the Table I grid")
     sweeps: SweepOptions | None = Field(None, description="friction and mass sweeps with success rates")
     executor: Executor = Field(JoblibExecutor(workers=1), description="where trials run (one core: 1 worker)")
+    render: bool = Field(True, description="a snapshot per hand and object with MuJoCo (needs EGL or OSMesa)")
     menagerie_root: ResolvedPath | None = Field(None, description="as map's (else map's, else $MENAGERIE_ROOT)")
     models: dict[str, ResolvedPath] = Field({}, description="hand -> a model file used instead of Menagerie's")
 

@@ -57,6 +57,44 @@ def _relative_pose(data: mujoco.MjData, body: int, reference: int | None) -> tup
     return frame.T @ (position - data.xpos[reference]), frame.T @ rotation
 
 
+class _Judge:
+    """Follows one pull's looks at the object's pose relative to the reference and says when it ended:
+    the same rule for a pull stepped here and for one rolled out by ``mujoco.rollout``."""
+
+    def __init__(self, direction: str, start: tuple[np.ndarray, np.ndarray], settings: PullSettings, dt: float):
+        self.direction, self.settings, self.dt = direction, settings, dt
+        self.start_position, self.start_rotation = start
+        self.previous = self.start_position
+        self.every = max(1, settings.check_every)
+        self.steps = int(np.ceil(settings.max_force_n / settings.rate_n_per_s / dt))
+        self.shift, self.turn, self.onset, self.sliding = 0.0, 0.0, 0.0, False
+
+    def force(self, step: int) -> float:
+        return min(self.settings.max_force_n, self.settings.rate_n_per_s * step * self.dt)
+
+    def looks_at(self, step: int) -> bool:
+        return step % self.every == 0 or step == self.steps
+
+    def look(self, step: int, position: np.ndarray, rotation: np.ndarray) -> PullResult | None:
+        """The result if the test ends at this look, else None."""
+        settings = self.settings
+        speed = float(np.linalg.norm(position - self.previous)) / (self.every * self.dt)
+        self.previous = position
+        if speed > settings.slip_speed_m_s and not self.sliding:  # it began to slide within this interval
+            self.onset = self.force(max(0, step - self.every))
+        self.sliding = speed > settings.slip_speed_m_s
+        self.shift = float(np.linalg.norm(position - self.start_position))
+        cosine = (np.trace(self.start_rotation.T @ rotation) - 1.0) / 2.0
+        self.turn = float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
+        if self.shift > settings.max_shift_m or self.turn > settings.max_turn_deg:
+            return PullResult(self.direction, self.force(step), self.onset, True, self.shift, self.turn, step)
+        return None
+
+    def held(self) -> PullResult:
+        top = self.settings.max_force_n
+        return PullResult(self.direction, top, top, False, self.shift, self.turn, self.steps)
+
+
 def pull(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -67,29 +105,94 @@ def pull(
 ) -> PullResult:
     """Ramp a force (world ``direction``) on ``body`` from the current state, which ``data`` keeps."""
     unit = np.asarray(DIRECTIONS[direction])
-    start_position, start_rotation = _relative_pose(data, body, reference)
-    dt = model.opt.timestep
-    steps = int(np.ceil(settings.max_force_n / settings.rate_n_per_s / dt))
-    every = max(1, settings.check_every)
-    force, shift, turn, onset, sliding = 0.0, 0.0, 0.0, 0.0, False
-    previous = start_position
-    for step in range(1, steps + 1):
-        force = min(settings.max_force_n, settings.rate_n_per_s * step * dt)
-        data.xfrc_applied[body, :3] = force * unit
+    judge = _Judge(direction, _relative_pose(data, body, reference), settings, model.opt.timestep)
+    for step in range(1, judge.steps + 1):
+        data.xfrc_applied[body, :3] = judge.force(step) * unit
         mujoco.mj_step(model, data)
-        if step % every and step != steps:
-            continue
-        position, rotation = _relative_pose(data, body, reference)
-        speed = float(np.linalg.norm(position - previous)) / (every * dt)
-        previous = position
-        if speed > settings.slip_speed_m_s and not sliding:  # it began to slide within this look's interval
-            onset = min(settings.max_force_n, settings.rate_n_per_s * max(0, step - every) * dt)
-        sliding = speed > settings.slip_speed_m_s
-        shift = float(np.linalg.norm(position - start_position))
-        cosine = (np.trace(start_rotation.T @ rotation) - 1.0) / 2.0
-        turn = float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
-        if shift > settings.max_shift_m or turn > settings.max_turn_deg:
-            data.xfrc_applied[body, :3] = 0.0
-            return PullResult(direction, force, onset, True, shift, turn, step)
+        if judge.looks_at(step):
+            result = judge.look(step, *_relative_pose(data, body, reference))
+            if result is not None:
+                data.xfrc_applied[body, :3] = 0.0
+                return result
     data.xfrc_applied[body, :3] = 0.0
-    return PullResult(direction, settings.max_force_n, settings.max_force_n, False, shift, turn, steps)
+    return judge.held()
+
+
+# The inputs a rolled-out pull sets at every step. The hand's mocap target must be among them: the
+# full-physics state omits it, and without it the welded hand would snap back to the model's default.
+_CONTROLS = (
+    mujoco.mjtState.mjSTATE_CTRL
+    | mujoco.mjtState.mjSTATE_XFRC_APPLIED
+    | mujoco.mjtState.mjSTATE_MOCAP_POS
+    | mujoco.mjtState.mjSTATE_MOCAP_QUAT
+)
+
+
+def _free_pose(qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    rotation = np.empty(9)
+    mujoco.mju_quat2Mat(rotation, qpos[3:7])
+    return qpos[:3], rotation.reshape(3, 3)
+
+
+def rolled_out_pulls(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    body: int,
+    directions: list[str],
+    reference: int | None = None,
+    settings: PullSettings = PullSettings(),
+    threads: int = 1,
+    chunk_steps: int = 250,
+) -> list[PullResult]:
+    """The pulls of :func:`pull` in every direction from the state in ``data``, rolled out together by
+    ``mujoco.rollout`` in chunks of ``chunk_steps``: after each chunk the pulls that ended are judged and
+    dropped, and the others go on from their last state. ``body`` and ``reference`` must be free bodies
+    of the world (their poses are read from the joint positions); ``data`` is unchanged."""
+    from mujoco import rollout
+
+    physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(model, physics))
+    mujoco.mj_getState(model, data, state, physics)
+    held = np.empty(mujoco.mj_stateSize(model, _CONTROLS))
+    mujoco.mj_getState(model, data, held, _CONTROLS)
+    force_at = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_CTRL) + 6 * body  # its xfrc_applied
+    judges = {d: _Judge(d, _relative_pose(data, body, reference), settings, model.opt.timestep) for d in directions}
+    steps = next(iter(judges.values())).steps
+    qpos = 1  # a full-physics state is time, qpos, qvel, ...
+    own = qpos + model.jnt_qposadr[model.body_jntadr[body]]
+    frame = None if reference is None else qpos + model.jnt_qposadr[model.body_jntadr[reference]]
+    workers = [mujoco.MjData(model) for _ in range(max(1, threads))]
+    active = {d: state for d in directions}
+    warmstart = data.qacc_warmstart[None].copy()
+    results: dict[str, PullResult] = {}
+    for first in range(1, steps + 1, chunk_steps):
+        span = list(range(first, min(first + chunk_steps, steps + 1)))
+        names = list(active)
+        control = np.tile(held, (len(names), len(span), 1))
+        for row, direction in enumerate(names):
+            ramp = np.array([judges[direction].force(k) for k in span])
+            control[row, :, force_at : force_at + 3] = ramp[:, None] * np.asarray(DIRECTIONS[direction])
+        initial = np.stack([active[d] for d in names])
+        states, _ = rollout.rollout(
+            model, workers, initial, control, control_spec=_CONTROLS, initial_warmstart=warmstart
+        )
+        warmstart = None  # later chunks start from the rolled-out states, which carry no warmstart
+        for direction, trajectory in zip(names, states, strict=True):
+            judge = judges[direction]
+            for index, step in enumerate(span):
+                if not judge.looks_at(step):
+                    continue
+                position, rotation = _free_pose(trajectory[index, own : own + 7])
+                if frame is not None:
+                    origin, axes = _free_pose(trajectory[index, frame : frame + 7])
+                    position, rotation = axes.T @ (position - origin), axes.T @ rotation
+                ended = judge.look(step, position, rotation)
+                if ended is not None:
+                    results[direction] = ended
+                    del active[direction]
+                    break
+            else:
+                active[direction] = trajectory[-1]
+        if not active:
+            break
+    return [results.get(d) or judges[d].held() for d in directions]

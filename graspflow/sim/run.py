@@ -18,6 +18,7 @@ from graspflow.robot.hand import RobotHand, load_hand
 from graspflow.sim.config import JitterOptions, SimulateConfig
 from graspflow.sim.pull import DIRECTIONS, PullSettings
 from graspflow.sim.scene import ObjectSpec, build_scene, side_approach
+from graspflow.sim.snapshots import snapshot, why_unavailable
 from graspflow.sim.sweeps import jitter_approach, jitter_rng
 from graspflow.sim.trial import TrialResult, TrialSettings, run_trial
 
@@ -64,6 +65,10 @@ class TrialJob:
     turn_rad: float = 0.0
     sweep: str = ""  # "" for the Table I grid, else the swept variable: friction or mass_kg
     grasped: ObjectSpec | None = None  # the object as grasped, when only the pulls see ``obj``'s values
+    snapshot: bool = False  # draw the state after the lift and hold
+
+
+SNAPSHOT = "_snapshot"  # a snapshot trial's image in its row, until grasp_grid takes it out
 
 
 @dataclass(frozen=True)
@@ -126,8 +131,14 @@ def run_job(job: TrialJob, hand: RobotHand | HandSource, settings: TrialSettings
     if job.grasped is not None:
         grasped, settings = job.grasped, replace(settings, pull_mu=job.obj.friction, pull_mass_kg=job.obj.mass)
     begin = time.perf_counter()
-    result = run_trial(build_scene(hand, grasped, job.rotation, job.origin), hand, job.preshape, settings)
-    return trial_row(job, result, time.perf_counter() - begin)
+    scene = build_scene(hand, grasped, job.rotation, job.origin)
+    image = []
+    after_hold = (lambda model, data: image.append(snapshot(model, data, scene.object_body))) if job.snapshot else None
+    result = run_trial(scene, hand, job.preshape, settings, after_hold)
+    row = trial_row(job, result, time.perf_counter() - begin)
+    if job.snapshot:
+        row[SNAPSHOT] = image[0] if image[0] is not None else why_unavailable()
+    return row
 
 
 def _jobs_for(
@@ -186,6 +197,10 @@ def trial_jobs(
             for mass in sweeps.mass_kg:
                 obj = replace(base, mass=mass)
                 jobs += _jobs_for(name, hand, obj, mode, preshapes, cfg, sweeps.jitter, seed, "mass_kg", grasped)
+    if cfg.render:  # one snapshot per hand and object: its nominal enveloping-only trial of the grid
+        jobs = [
+            replace(j, snapshot=True) if j.sweep == "" and j.mode == "enveloping" and j.sample == 0 else j for j in jobs
+        ]
     return jobs
 
 
@@ -196,9 +211,11 @@ def grasp_grid(
     progress: Callable | None = None,
     seed: int = 0,
     sources: Mapping[str, HandSource] | None = None,
+    snapshots: dict | None = None,
 ) -> pd.DataFrame:
     """Every trial of :func:`trial_jobs`, in that order, on the config's executor (``sources`` tell worker
-    processes where the hands are); ``progress(description, total)`` makes the progress bar."""
+    processes where the hands are); ``progress(description, total)`` makes the progress bar. The snapshot
+    trials' images go into ``snapshots`` by (hand, object), or the reason none could be drawn."""
     jobs = trial_jobs(hands, cfg, policies, seed)
     in_process = isinstance(cfg.executor, JoblibExecutor) and cfg.executor.workers == 1
     if not in_process and sources is None:
@@ -210,9 +227,15 @@ def grasp_grid(
             TrialSettings(
                 force_scale=cfg.force_scale.get(job.hand, 1.0),
                 pull=PullSettings(rate_n_per_s=cfg.pull.rate_n_per_s, max_force_n=cfg.pull.max_force_n),
+                rollout_pulls=cfg.pull.rollout,
             ),
         )
         for job in jobs
     ]
     bar = progress("grasp trials", len(work)) if progress else (lambda items: items)
-    return pd.DataFrame(map_jobs(cfg.executor, run_job, work, bar))
+    rows = map_jobs(cfg.executor, run_job, work, bar)
+    for row in rows:
+        if SNAPSHOT in row and snapshots is not None:
+            snapshots[row["hand"], row["object"]] = row[SNAPSHOT]
+        row.pop(SNAPSHOT, None)
+    return pd.DataFrame(rows)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -10,7 +11,7 @@ import numpy as np
 from graspflow.robot.hand import RobotHand
 from graspflow.sim.envelope import EnvelopeResult, EnvelopeSettings, envelope
 from graspflow.sim.grade import grade
-from graspflow.sim.pull import DIRECTIONS, PullResult, PullSettings, pull
+from graspflow.sim.pull import DIRECTIONS, PullResult, PullSettings, pull, rolled_out_pulls
 from graspflow.sim.quality import q1
 from graspflow.sim.scene import Scene
 
@@ -31,6 +32,9 @@ class TrialSettings:
     # The object's friction and mass during the pulls (None: its own): the same grasp at other values.
     pull_mu: float | None = None
     pull_mass_kg: float | None = None
+    # The hand's actuator force limits during the pulls, as a multiple of the model's (None: as built).
+    pull_forcerange_scale: float | None = None
+    rollout_pulls: bool = False  # the six pulls rolled out together by mujoco.rollout, not stepped here
 
 
 @dataclass(frozen=True)
@@ -86,11 +90,16 @@ def _set_object_for_pulls(model: mujoco.MjModel, body: int, mu: float | None, ma
 
 
 def run_trial(
-    scene: Scene, hand: RobotHand | None, preshape: np.ndarray | None, settings: TrialSettings
+    scene: Scene,
+    hand: RobotHand | None,
+    preshape: np.ndarray | None,
+    settings: TrialSettings,
+    after_hold: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
 ) -> TrialResult:
     """The trial from the hand's rest posture, ``approach_m`` back from the grasp pose (seed 002: within
     5 cm of the grasping point): the controls ramp to ``preshape``'s, the hand moves in, envelops, rises
-    ``lift_m``, and from the lifted state each direction's pull starts afresh."""
+    ``lift_m``, and from the lifted state each direction's pull starts afresh. ``after_hold`` sees the
+    state after the lift and hold, lifted or not (a snapshot)."""
     model = scene.model
     data = mujoco.MjData(model)
     open_ctrl = np.zeros(0)
@@ -136,6 +145,8 @@ def run_trial(
             mujoco.mj_step(model, data)
     for _ in range(_steps(model, settings.hold_s)):
         mujoco.mj_step(model, data)
+    if after_hold is not None:
+        after_hold(model, data)
     rise = float(data.xpos[scene.object_body][2]) - start_z
     lifted = hand is not None and rise >= settings.lifted_min_m
     depths = hand_contacts(scene, data)[2] if hand is not None else np.zeros(0)
@@ -144,10 +155,16 @@ def run_trial(
     pulls: list[PullResult] = []
     if lifted:
         _set_object_for_pulls(model, scene.object_body, settings.pull_mu, settings.pull_mass_kg)
+        if settings.pull_forcerange_scale is not None:
+            model.actuator_forcerange[scene.hand_actuators] *= settings.pull_forcerange_scale
         mujoco.mj_forward(model, data)
         lifted_state = mujoco.MjData(model)
         mujoco.mj_copyData(lifted_state, model, data)
-        for direction in DIRECTIONS:
+        if settings.rollout_pulls:
+            pulls = rolled_out_pulls(
+                model, lifted_state, scene.object_body, list(DIRECTIONS), scene.hand_base, settings.pull
+            )
+        for direction in DIRECTIONS if not settings.rollout_pulls else ():
             trial = mujoco.MjData(model)
             mujoco.mj_copyData(trial, model, lifted_state)
             pulls.append(pull(model, trial, scene.object_body, direction, scene.hand_base, settings.pull))
