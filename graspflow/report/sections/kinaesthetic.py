@@ -55,6 +55,7 @@ def build(inputs: SectionInputs) -> Section:
             {
                 "figures/table_i.png": "Table I analog: grades per hand, object and preshape",
                 "figures/slip_forces.png": "The weakest direction's slip force of every lifted grasp",
+                "renders/snapshots.png": "Rendered by MuJoCo: each hand after lifting each object (enveloping only)",
             },
         )
         if artifacts.has("simulate", "sweeps"):
