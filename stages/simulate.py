@@ -11,6 +11,7 @@ from graspflow.sim.figures import FIGURES
 from graspflow.sim.run import HandSource, grasp_grid
 from graspflow.sim.snapshots import snapshot_sheet
 from graspflow.sim.sweeps import sweep_table
+from graspflow.sim.trial import TrialSettings
 from stages.common import single_stage_app
 
 SNAPSHOTS = "renders/snapshots.png"
@@ -57,9 +58,11 @@ def run(ctx: StageContext) -> StageResult:
     own = "".join(f"; {hand} also {', '.join(names)}" for hand, names in cfg.hand_objects.items())
     summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects{own}"]
     for hand, frame in grasps[grasps["sweep"] == ""].groupby("hand", sort=False):
+        in_collision = int((frame["start_overlap_m"] > TrialSettings().overlap_tolerance_m).sum())
         summary.append(
             f"{hand}: lifted {int(frame['lifted'].sum())} of {len(frame)}, mean grade {frame['grade'].mean():.2f}, "
             f"{frame['wall_s'].sum():.0f} s"
+            + (f"; {in_collision} started in collision (start_overlap_m)" if in_collision else "")
         )
     columns = {
         "grade": Column("", "seed 002 Table II scale: 0 not lifted, 1-4 by the weakest slip force"),
@@ -70,6 +73,10 @@ def run(ctx: StageContext) -> StageResult:
         "sweep": Column("", "'' for the Table I grid, else the variable the trial sweeps (friction, mass_kg)"),
         "jitter": Column("", "the approach's jitter sample (seeded)"),
         "steps": Column("", "mj_step calls of the trial (up to the lifted state, then every pull's)"),
+        "approach_turn_deg": Column("deg", "the approach's turn about its axis (0: thumb up)"),
+        "start_raised_m": Column("m", "how far the open hand was raised at the start to clear the table"),
+        "start_backoff_m": Column("m", "how far it was backed off along the palm normal to clear the object"),
+        "start_overlap_m": Column("m", "the overlap left at the start (> 1 mm: a start left in collision)"),
     }
     if cfg.render:
         summary.append(_snapshot_sheet(ctx, grasps, snapshots))

@@ -115,6 +115,10 @@ def trial_row(job: TrialJob, result: TrialResult, seconds: float) -> dict:
         "failure": failure(result),
         "wall_s": seconds,
         "steps": result.steps,
+        "approach_turn_deg": result.turn_deg,
+        "start_raised_m": result.raised_m,
+        "start_backoff_m": result.backoff_m,
+        "start_overlap_m": result.start_overlap_m,
     }
     pulls = {p.direction: p for p in result.pulls}
     for direction in DIRECTIONS:

@@ -9,7 +9,7 @@ grip's reactions. Hand model files are read, never edited: the scene attaches a 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -44,10 +44,23 @@ class Scene:
     model: mujoco.MjModel
     object_body: int
     hand_base: int
-    target: int  # the mocap body
+    target: int  # the mocap id of the hand's target
     hand_qpos: np.ndarray  # qpos address of each hand hinge, in RobotHand.joints order
     hand_actuators: np.ndarray  # actuator id of each of RobotHand.actuators
     palm_normal: np.ndarray  # world: out of the palm, towards the object (palmar)
+    target_body: int = -1  # the hand target's body id
+    hand_geoms: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # the hand's colliding geoms
+    obstacles: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # the object's geom, the table's
+
+
+def deepest_overlap(scene: Scene, data: mujoco.MjData, obstacle: int | None = None) -> float:
+    """How deep (m, 0 if nowhere) any hand geom overlaps the object or the table (or only ``obstacle``) in
+    ``data``'s pose (``mj_geomDistance``; the kinematics must be current)."""
+    deepest = 0.0
+    for other in scene.obstacles if obstacle is None else (obstacle,):
+        for geom in scene.hand_geoms:
+            deepest = max(deepest, -mujoco.mj_geomDistance(scene.model, data, int(geom), int(other), 0.0, None))
+    return deepest
 
 
 def _quat(rotation: np.ndarray) -> np.ndarray:
@@ -139,6 +152,8 @@ def build_scene(
         return Scene(model, model.body("object").id, -1, -1, none, none, normal)
     qpos = np.array([model.joint(HAND_PREFIX + j).qposadr[0] for j in hand.joints])
     actuators = np.array([model.actuator(HAND_PREFIX + a).id for a in hand.actuators])
+    in_hand = np.array([model.body(b).name.startswith(HAND_PREFIX) for b in model.geom_bodyid])
+    colliding = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
     return Scene(
         model,
         model.body("object").id,
@@ -147,11 +162,15 @@ def build_scene(
         qpos,
         actuators,
         -np.asarray(palm_rotation)[:, 2],
+        model.body("hand_target").id,
+        np.flatnonzero(in_hand & colliding),
+        np.array([model.geom("object_geom").id, model.geom("table").id]),
     )
 
 
-# The human palm frame of a side approach: palmar (-z) towards +x, the fingers along +y, the thumb down.
-SIDE_APPROACH = np.column_stack([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
+# The human palm frame of a side approach: palmar (-z) towards +x, the fingers along -y, the thumb up
+# (the index above the other fingers, as a hand takes a standing object from the side).
+SIDE_APPROACH = np.column_stack([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
 PALM_CENTRE = np.array([0.07, 0.0, -0.015])  # where an object sits in a power grasp, human palm frame (m)
 
 

@@ -13,7 +13,7 @@ from graspflow.sim.envelope import EnvelopeResult, EnvelopeSettings, envelope
 from graspflow.sim.grade import grade
 from graspflow.sim.pull import DIRECTIONS, PullResult, PullSettings, pull, rolled_out_pulls
 from graspflow.sim.quality import q1
-from graspflow.sim.scene import Scene
+from graspflow.sim.scene import Scene, deepest_overlap
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,14 @@ class TrialSettings:
     # The hand's actuator force limits during the pulls, as a multiple of the model's (None: as built).
     pull_forcerange_scale: float | None = None
     rollout_pulls: bool = False  # the six pulls rolled out together by mujoco.rollout, not stepped here
+    # The approach turns about its axis by the first of approach_turns_deg at which the open hand clears
+    # the table; a hand still in the table is raised clear of it, and one in the object backs off along
+    # the palm normal in steps of backoff_step_m; each at most backoff_max_m (seed 002 III-B: the hand
+    # within 5 cm of the grasping point).
+    approach_turns_deg: tuple[float, ...] = (0.0, 180.0)
+    backoff_step_m: float = 0.005
+    backoff_max_m: float = 0.05
+    overlap_tolerance_m: float = 0.001
 
 
 @dataclass(frozen=True)
@@ -49,6 +57,10 @@ class TrialResult:
     enveloping: EnvelopeResult | None
     q1: float  # Ferrari-Canny, of the hand-object contacts when the fingers have closed
     steps: int = 0  # mj_step calls: up to the lifted state, then every pull's
+    turn_deg: float = 0.0  # the approach's turn about its axis
+    raised_m: float = 0.0  # how far the start was raised to clear the table
+    backoff_m: float = 0.0  # how far the start was backed off along the palm normal to clear the object
+    start_overlap_m: float = 0.0  # the overlap left at the start (a start left in collision if > tolerance)
 
 
 def _steps(model: mujoco.MjModel, seconds: float) -> int:
@@ -89,6 +101,64 @@ def _set_object_for_pulls(model: mujoco.MjModel, body: int, mu: float | None, ma
         model.body_mass[body] = mass_kg
 
 
+def _place_hand(scene: Scene, data: mujoco.MjData, position: np.ndarray, quaternion: np.ndarray) -> None:
+    """Put the hand base and its mocap target at a pose (the weld between them holds) and update the
+    kinematics."""
+    address = scene.model.jnt_qposadr[scene.model.body_jntadr[scene.hand_base]]
+    data.qpos[address : address + 3], data.qpos[address + 3 : address + 7] = position, quaternion
+    data.mocap_pos[scene.target], data.mocap_quat[scene.target] = position, quaternion
+    mujoco.mj_kinematics(scene.model, data)
+
+
+def _turned(scene: Scene, turn_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """The hand base's pose turned by ``turn_deg`` about the approach axis (the palm normal through the
+    object's centre), from the pose the scene was built with."""
+    turn = np.empty(4)
+    mujoco.mju_axisAngle2Quat(turn, scene.palm_normal, np.deg2rad(turn_deg))
+    rotation = np.empty(9)
+    mujoco.mju_quat2Mat(rotation, turn)
+    model = scene.model
+    centre = model.body_pos[scene.object_body]
+    position = centre + rotation.reshape(3, 3) @ (model.body_pos[scene.target_body] - centre)
+    quaternion = np.empty(4)
+    mujoco.mju_mulQuat(quaternion, turn, model.body_quat[scene.target_body])
+    return position, quaternion
+
+
+def _clear_start(scene: Scene, data: mujoco.MjData, settings: TrialSettings) -> tuple:
+    """Where and how the open hand starts (``mj_geomDistance``): the first of ``approach_turns_deg`` about
+    the approach axis at which it clears the table (else the one that overlaps it least), raised until it
+    clears the table, then backed off along the palm normal in steps until it clears the object (at most
+    ``backoff_max_m`` each). Returns the start position and orientation, the turn, how far it was raised
+    and backed off, and the overlap left there."""
+    table = scene.obstacles[1]
+    chosen = (np.inf, 0.0)
+    for turn in settings.approach_turns_deg:
+        _place_hand(scene, data, *_turned(scene, turn))
+        overlap = deepest_overlap(scene, data, table)
+        if overlap < chosen[0] - 1e-6:
+            chosen = (overlap, turn)
+        if overlap <= settings.overlap_tolerance_m:
+            break
+    in_table, turn = chosen
+    grasp, quaternion = _turned(scene, turn)
+    raised = 0.0
+    if in_table > settings.overlap_tolerance_m:  # else the table pushes the hand up at the start
+        raised = min(in_table + settings.overlap_tolerance_m, settings.backoff_max_m)
+        grasp = grasp + np.array([0.0, 0.0, raised])
+    best = (np.inf, 0.0)
+    for k in range(round(settings.backoff_max_m / settings.backoff_step_m) + 1):
+        backoff = k * settings.backoff_step_m
+        _place_hand(scene, data, grasp - backoff * scene.palm_normal, quaternion)
+        overlap = deepest_overlap(scene, data)
+        if overlap < best[0] - 1e-6:
+            best = (overlap, backoff)
+        if overlap <= settings.overlap_tolerance_m:
+            break
+    overlap, backoff = best
+    return grasp - backoff * scene.palm_normal, quaternion, turn, raised, backoff, overlap
+
+
 def run_trial(
     scene: Scene,
     hand: RobotHand | None,
@@ -104,15 +174,13 @@ def run_trial(
     data = mujoco.MjData(model)
     open_ctrl = np.zeros(0)
     grasp_position = np.zeros(3)
+    turn = raised = backoff = overlap = 0.0
     if hand is not None:
         data.qpos[scene.hand_qpos] = hand.rest
         open_ctrl = hand.ctrl(hand.rest)
         data.ctrl[scene.hand_actuators] = open_ctrl
-        grasp_position = data.mocap_pos[scene.target].copy()
-        back = grasp_position - settings.approach_m * scene.palm_normal
-        address = model.jnt_qposadr[model.body_jntadr[scene.hand_base]]
-        data.qpos[address : address + 3] = back
-        data.mocap_pos[scene.target] = back
+        grasp_position, quaternion, turn, raised, backoff, overlap = _clear_start(scene, data, settings)
+        _place_hand(scene, data, grasp_position - settings.approach_m * scene.palm_normal, quaternion)
     mujoco.mj_forward(model, data)
     start_z = float(data.xpos[scene.object_body][2])
     if hand is not None and preshape is not None:
@@ -180,4 +248,8 @@ def run_trial(
         enveloping,
         quality,
         steps + sum(p.steps for p in pulls),
+        turn,
+        raised,
+        backoff,
+        overlap,
     )
