@@ -187,6 +187,34 @@ def test_the_left_allegro_is_placed_and_lifts_the_cuboid_too(menagerie_root):
     assert result.lifted and result.grade >= 1 and result.contacts >= 3
 
 
+def test_the_open_hand_starts_clear_of_the_table_and_the_object(menagerie_root):
+    """mj_geomDistance at the start. Thumb up, the open Allegro's lowest finger reaches 1.8 cm into the
+    table: it is raised by that and clears everything. Forced thumb down, its thumb reaches deeper (the hand
+    is raised more) and under the object, so that start is left in collision. Placed 3.5 cm closer, it
+    overlaps the cuboid and backs off until it clears it."""
+    from graspflow.sim.scene import deepest_overlap
+    from graspflow.sim.trial import _clear_start, _place_hand, _turned
+
+    allegro = load_hand("allegro", menagerie_root=menagerie_root)
+    starts = {}
+    for name, clearance, turns in (("up", 0.015, (0.0, 180.0)), ("down", 0.015, (180.0,)), ("in", -0.02, (0.0,))):
+        scene = build_scene(allegro, CUBOID, *side_approach(allegro, CUBOID, clearance_m=clearance))
+        data = mujoco.MjData(scene.model)
+        data.qpos[scene.hand_qpos] = allegro.rest
+        _place_hand(scene, data, *_turned(scene, turns[0]))
+        before = deepest_overlap(scene, data, scene.obstacles[1]), deepest_overlap(scene, data, scene.obstacles[0])
+        settings = TrialSettings(approach_turns_deg=turns)
+        *_, turn, raised, backoff, overlap = _clear_start(scene, data, settings)
+        assert deepest_overlap(scene, data) == pytest.approx(overlap, abs=1e-9)  # data is left at the start
+        starts[name] = (before, turn, raised, backoff, overlap)
+    (in_table, _), turn, raised, backoff, overlap = starts["up"]
+    assert turn == 0.0 and in_table > 0.01 and raised == pytest.approx(in_table + 0.001, abs=1e-6)
+    assert backoff == 0.0 and overlap <= 0.001
+    assert starts["down"][2] > raised + 0.005 and starts["down"][4] > 0.001  # left in collision
+    (_, in_object), _, _, backoff, overlap = starts["in"]
+    assert in_object > 0.005 and backoff >= in_object - 0.005 and overlap <= 0.001
+
+
 def test_q1_of_the_unit_wrenches_is_one_over_root_six():
     from graspflow.sim.quality import hull_margin
 
