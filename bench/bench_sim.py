@@ -62,7 +62,12 @@ def sim_grid() -> list[Figure]:
     config = default_run("map")
     policies = read_table(config.run_dir / "map" / "robot_policies.parquet")
     cfg = config.simulate.model_copy(
-        update={"hand_objects": {}, "sweeps": None, "jitter": JitterOptions(samples=3, position_m=0.005, angle_deg=5.0)}
+        update={
+            "hand_objects": {},
+            "sweeps": None,
+            "jitter": JitterOptions(samples=3, position_m=0.005, angle_deg=5.0),
+            "render": False,  # the trials alone, against the same steps of bare mj_step
+        }
     )
     hands = {name: load_hand(name, menagerie_root=config.map.menagerie_root) for name in cfg.hands}
     begin = time.perf_counter()
