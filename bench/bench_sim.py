@@ -9,6 +9,43 @@ import mujoco
 from bench.harness import Figure, benchmark, default_config, default_run, figure
 
 
+class _StepRecorder:
+    """Wraps ``mujoco.mj_step`` while a trial runs: for every MjData it steps, the state it started from and
+    the inputs (controls, mocap pose, applied forces) of each step, so that a bare loop can replay them."""
+
+    def __init__(self):
+        self.step = mujoco.mj_step
+        self.segments: dict[int, tuple[mujoco.MjData, list]] = {}
+
+    def __call__(self, model, data):
+        if id(data) not in self.segments:
+            start = mujoco.MjData(model)
+            mujoco.mj_copyData(start, model, data)
+            self.segments[id(data)] = (start, [])
+        inputs = (data.ctrl.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), data.xfrc_applied.copy())
+        self.segments[id(data)][1].append(inputs)
+        self.step(model, data)
+
+
+def _replay(model, recorder: _StepRecorder) -> float:
+    """Seconds for a bare mj_step loop over the recorded segments, the inputs set before each step."""
+    seconds = 0.0
+    for start, steps in recorder.segments.values():
+        data = mujoco.MjData(model)
+        mujoco.mj_copyData(data, model, start)
+        begin = time.perf_counter()
+        for ctrl, mocap_pos, mocap_quat, xfrc in steps:
+            data.ctrl[:], data.mocap_pos[:], data.mocap_quat[:], data.xfrc_applied[:] = (
+                ctrl,
+                mocap_pos,
+                mocap_quat,
+                xfrc,
+            )
+            mujoco.mj_step(model, data)
+        seconds += time.perf_counter() - begin
+    return seconds
+
+
 @benchmark
 def sim_trial() -> list[Figure]:
     from graspflow.robot.hand import load_hand
@@ -26,24 +63,28 @@ def sim_trial() -> list[Figure]:
     wall = time.perf_counter() - begin
     simulated_steps = result.steps
     simulated = simulated_steps * scene.model.opt.timestep
-    # baseline: the same number of bare mj_step calls on the same scene, the hand's controls held closed
-    data = mujoco.MjData(scene.model)
-    data.ctrl[scene.hand_actuators] = hand.ctrl(hand.mid)
-    begin = time.perf_counter()
-    for _ in range(simulated_steps):
-        mujoco.mj_step(scene.model, data)
-    bare = time.perf_counter() - begin
+    # baseline: the trial's own steps replayed by a bare mj_step loop (the same states, controls, mocap
+    # poses and pull forces), recorded in a second run of the same trial
+    recorder = _StepRecorder()
+    mujoco.mj_step = recorder
+    try:
+        run_trial(build_scene(hand, cuboid, *side_approach(hand, cuboid)), hand, hand.rest, settings)
+    finally:
+        mujoco.mj_step = recorder.step
+    replayed = sum(len(steps) for _, steps in recorder.segments.values())
+    bare = _replay(scene.model, recorder) * simulated_steps / replayed
     return [
         figure(
             "sim_allegro_realtime_factor",
             simulated / wall,
             "x real time",
             higher_is_better=True,
-            baseline="a bare mj_step loop over the same scene and step count",
+            baseline="the trial's steps replayed by a bare mj_step loop (same states, controls, mocap and forces)",
             baseline_value=simulated / bare,
             notes=(
                 f"one trial: Allegro, cuboid (mu {cuboid.friction}), enveloping from the open hand, lift, six pulls; "
-                f"{simulated_steps} steps, grade {result.grade}, weakest slip {result.weakest_n:.1f} N; one core"
+                f"{simulated_steps} steps ({replayed} replayed), grade {result.grade}, "
+                f"weakest slip {result.weakest_n:.1f} N; one core"
             ),
             bar=15.0,
         )
