@@ -19,8 +19,8 @@ from graspflow.taxonomy.subspaces import (
     Eigenspace,
     Thresholds,
     _squared_delta,
+    errors_to_all,
     lower_dimension,
-    reconstruction_errors,
     refit,
 )
 
@@ -209,7 +209,7 @@ def unify(
 
     Without ``groups`` each posture goes to the eigenspace (among those holding it) that reconstructs it
     best, the paper's reading. With ``groups`` (the movement of each posture) a movement goes to one
-    eigenspace as a whole: :func:`movement_owners` chooses it, and the movement's postures within delta_th
+    eigenspace as a whole: :func:`movement_members` chooses it, and the movement's postures within delta_th
     of it become its members (the rest belong to none)."""
     spaces = [s for s in spaces if s.dimension > 0]
     if not spaces:
@@ -226,7 +226,7 @@ def unify(
     for space, members in zip(spaces, assigned, strict=True):
         if len(members) <= space.dimension:  # too few postures left to span its directions
             continue
-        changed = len(members) != space.size or not np.array_equal(members, space.members)
+        changed = not np.array_equal(members, space.members)
         space.members = members
         space = lower_dimension(space, X, limits) if changed else refit(space, X)
         if space.dimension > 0:
@@ -253,12 +253,11 @@ def movement_members(
     n_movements, n_spaces = movement.max() + 1, len(spaces)
     votes = np.zeros((n_movements, n_spaces))
     np.add.at(votes, (movement[point], owner), 1.0)
-    errors = np.stack([reconstruction_errors(X, s) for s in spaces], axis=1)  # (n_samples, n_spaces)
+    errors = errors_to_all(X, spaces)  # (n_samples, n_spaces)
     squared = np.zeros((n_movements, n_spaces))
     np.add.at(squared, movement, errors**2)
-    # Most votes first; among equal votes the smaller squared error (scaled below one vote).
-    score = votes - squared / (squared.max() + 1.0) * 0.5
-    chosen = np.argmax(score, axis=1)
+    most = votes == votes.max(axis=1, keepdims=True)
+    chosen = np.argmin(np.where(most, squared, np.inf), axis=1)  # most votes; ties: the smaller error
     held = votes.max(axis=1) > 0
     rows = np.arange(len(X))
     target = chosen[movement]
