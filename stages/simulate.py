@@ -11,7 +11,6 @@ from graspflow.sim.figures import FIGURES
 from graspflow.sim.run import HandSource, grasp_grid
 from graspflow.sim.snapshots import snapshot_sheet
 from graspflow.sim.sweeps import sweep_table
-from graspflow.sim.trial import TrialSettings
 from stages.common import single_stage_app
 
 SNAPSHOTS = "renders/snapshots.png"
@@ -32,15 +31,13 @@ def reads(config) -> list[Input]:
     return items + [FileInput(f) for f in files if f is not None]
 
 
-def _snapshot_sheet(ctx: StageContext, grasps, snapshots: dict) -> str:
+def _snapshot_sheet(ctx: StageContext, snapshots: dict) -> str:
     """Draw the snapshots into ``renders/snapshots.png``; the summary's line on it."""
-    images = {key: image for key, image in snapshots.items() if not isinstance(image, str)}
+    images = {key: image for key, (image, _) in snapshots.items() if not isinstance(image, str)}
     if not images:
-        reasons = {image for image in snapshots.values() if isinstance(image, str)}
+        reasons = {image for image, _ in snapshots.values() if isinstance(image, str)}
         return f"snapshots skipped: {'; '.join(sorted(reasons)) or 'no enveloping-only trial'}"
-    nominal = grasps[(grasps["sweep"] == "") & (grasps["mode"] == "enveloping") & (grasps["jitter"] == 0)]
-    lifted = {(h, o): bool(v) for h, o, v in zip(nominal["hand"], nominal["object"], nominal["lifted"], strict=True)}
-    snapshot_sheet(ctx.output_path(SNAPSHOTS), images, lifted)
+    snapshot_sheet(ctx.output_path(SNAPSHOTS), images, {key: lifted for key, (_, lifted) in snapshots.items()})
     return f"drew {len(images)} snapshots (MuJoCo, headless OpenGL) to {SNAPSHOTS}"
 
 
@@ -58,11 +55,11 @@ def run(ctx: StageContext) -> StageResult:
     own = "".join(f"; {hand} also {', '.join(names)}" for hand, names in cfg.hand_objects.items())
     summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects{own}"]
     for hand, frame in grasps[grasps["sweep"] == ""].groupby("hand", sort=False):
-        in_collision = int((frame["start_overlap_m"] > TrialSettings().overlap_tolerance_m).sum())
+        in_collision = int(frame["start_in_collision"].sum())
         summary.append(
             f"{hand}: lifted {int(frame['lifted'].sum())} of {len(frame)}, mean grade {frame['grade'].mean():.2f}, "
             f"{frame['wall_s'].sum():.0f} s"
-            + (f"; {in_collision} started in collision (start_overlap_m)" if in_collision else "")
+            + (f"; {in_collision} started in collision (start_in_collision)" if in_collision else "")
         )
     columns = {
         "grade": Column("", "seed 002 Table II scale: 0 not lifted, 1-4 by the weakest slip force"),
@@ -76,10 +73,11 @@ def run(ctx: StageContext) -> StageResult:
         "approach_turn_deg": Column("deg", "the approach's turn about its axis (0: thumb up)"),
         "start_raised_m": Column("m", "how far the open hand was raised at the start to clear the table"),
         "start_backoff_m": Column("m", "how far it was backed off along the palm normal to clear the object"),
-        "start_overlap_m": Column("m", "the overlap left at the start (> 1 mm: a start left in collision)"),
+        "start_overlap_m": Column("m", "the deepest hand overlap with the object or the table left at the start"),
+        "start_in_collision": Column("", "that overlap is beyond the trial's tolerance (1 mm)"),
     }
     if cfg.render:
-        summary.append(_snapshot_sheet(ctx, grasps, snapshots))
+        summary.append(_snapshot_sheet(ctx, snapshots))
     tables = {"grasps": Table(grasps, columns)}
     if cfg.sweeps is not None:
         sweeps = sweep_table(grasps)
@@ -100,7 +98,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="simulate",
-    code_version="4",
+    code_version="5",
     section=SimulateConfig,
     reads=reads,
     writes=Outputs(tables=("grasps", "sweeps"), files=(SNAPSHOTS,)),

@@ -49,12 +49,16 @@ class PullResult:
     steps: int
 
 
+def _in_frame(position, rotation, origin, axes) -> tuple[np.ndarray, np.ndarray]:
+    """A world pose seen from the frame at ``origin`` with columns ``axes``."""
+    return axes.T @ (position - origin), axes.T @ rotation
+
+
 def _relative_pose(data: mujoco.MjData, body: int, reference: int | None) -> tuple[np.ndarray, np.ndarray]:
     position, rotation = data.xpos[body].copy(), data.xmat[body].reshape(3, 3).copy()
     if reference is None:
         return position, rotation
-    frame = data.xmat[reference].reshape(3, 3)
-    return frame.T @ (position - data.xpos[reference]), frame.T @ rotation
+    return _in_frame(position, rotation, data.xpos[reference], data.xmat[reference].reshape(3, 3))
 
 
 class _Judge:
@@ -184,8 +188,9 @@ def rolled_out_pulls(
                     continue
                 position, rotation = _free_pose(trajectory[index, own : own + 7])
                 if frame is not None:
-                    origin, axes = _free_pose(trajectory[index, frame : frame + 7])
-                    position, rotation = axes.T @ (position - origin), axes.T @ rotation
+                    position, rotation = _in_frame(
+                        position, rotation, *_free_pose(trajectory[index, frame : frame + 7])
+                    )
                 ended = judge.look(step, position, rotation)
                 if ended is not None:
                     results[direction] = ended

@@ -119,6 +119,7 @@ def trial_row(job: TrialJob, result: TrialResult, seconds: float) -> dict:
         "start_raised_m": result.raised_m,
         "start_backoff_m": result.backoff_m,
         "start_overlap_m": result.start_overlap_m,
+        "start_in_collision": result.start_in_collision,
     }
     pulls = {p.direction: p for p in result.pulls}
     for direction in DIRECTIONS:
@@ -218,8 +219,9 @@ def grasp_grid(
     snapshots: dict | None = None,
 ) -> pd.DataFrame:
     """Every trial of :func:`trial_jobs`, in that order, on the config's executor (``sources`` tell worker
-    processes where the hands are); ``progress(description, total)`` makes the progress bar. The snapshot
-    trials' images go into ``snapshots`` by (hand, object), or the reason none could be drawn."""
+    processes where the hands are); ``progress(description, total)`` makes the progress bar. Each snapshot
+    trial puts (its image, or the reason none could be drawn; whether it lifted) into ``snapshots`` by
+    (hand, object)."""
     jobs = trial_jobs(hands, cfg, policies, seed)
     in_process = isinstance(cfg.executor, JoblibExecutor) and cfg.executor.workers == 1
     if not in_process and sources is None:
@@ -240,6 +242,6 @@ def grasp_grid(
     rows = map_jobs(cfg.executor, run_job, work, bar)
     for row in rows:
         if SNAPSHOT in row and snapshots is not None:
-            snapshots[row["hand"], row["object"]] = row[SNAPSHOT]
+            snapshots[row["hand"], row["object"]] = (row[SNAPSHOT], row["lifted"])
         row.pop(SNAPSHOT, None)
     return pd.DataFrame(rows)

@@ -60,7 +60,8 @@ class TrialResult:
     turn_deg: float = 0.0  # the approach's turn about its axis
     raised_m: float = 0.0  # how far the start was raised to clear the table
     backoff_m: float = 0.0  # how far the start was backed off along the palm normal to clear the object
-    start_overlap_m: float = 0.0  # the overlap left at the start (a start left in collision if > tolerance)
+    start_overlap_m: float = 0.0  # the overlap left at the start
+    start_in_collision: bool = False  # that overlap is beyond the settings' tolerance
 
 
 def _steps(model: mujoco.MjModel, seconds: float) -> int:
@@ -125,37 +126,46 @@ def _turned(scene: Scene, turn_deg: float) -> tuple[np.ndarray, np.ndarray]:
     return position, quaternion
 
 
+def _least_overlap(options, overlap_at, tolerance: float) -> tuple[float, object]:
+    """The first option whose overlap is within ``tolerance``, else the one that overlaps least (the
+    earlier of equals); returns (overlap, option)."""
+    best = (np.inf, None)
+    for option in options:
+        overlap = overlap_at(option)
+        if overlap < best[0] - 1e-6:
+            best = (overlap, option)
+        if overlap <= tolerance:
+            break
+    return best
+
+
 def _clear_start(scene: Scene, data: mujoco.MjData, settings: TrialSettings) -> tuple:
     """Where and how the open hand starts (``mj_geomDistance``): the first of ``approach_turns_deg`` about
     the approach axis at which it clears the table (else the one that overlaps it least), raised until it
     clears the table, then backed off along the palm normal in steps until it clears the object (at most
     ``backoff_max_m`` each). Returns the start position and orientation, the turn, how far it was raised
-    and backed off, and the overlap left there."""
-    table = scene.obstacles[1]
-    chosen = (np.inf, 0.0)
-    for turn in settings.approach_turns_deg:
+    and backed off, and the overlap left there; ``data`` is left at the start."""
+    tolerance, table = settings.overlap_tolerance_m, scene.obstacles[1]
+
+    def table_overlap(turn: float) -> float:
         _place_hand(scene, data, *_turned(scene, turn))
-        overlap = deepest_overlap(scene, data, table)
-        if overlap < chosen[0] - 1e-6:
-            chosen = (overlap, turn)
-        if overlap <= settings.overlap_tolerance_m:
-            break
-    in_table, turn = chosen
+        return deepest_overlap(scene, data, table)
+
+    in_table, turn = _least_overlap(settings.approach_turns_deg, table_overlap, tolerance)
     grasp, quaternion = _turned(scene, turn)
     raised = 0.0
-    if in_table > settings.overlap_tolerance_m:  # else the table pushes the hand up at the start
-        raised = min(in_table + settings.overlap_tolerance_m, settings.backoff_max_m)
+    if in_table > tolerance:  # else the table pushes the hand up at the start
+        raised = min(in_table + tolerance, settings.backoff_max_m)
         grasp = grasp + np.array([0.0, 0.0, raised])
-    best = (np.inf, 0.0)
-    for k in range(round(settings.backoff_max_m / settings.backoff_step_m) + 1):
-        backoff = k * settings.backoff_step_m
+
+    def overlap_backed_off(backoff: float) -> float:
         _place_hand(scene, data, grasp - backoff * scene.palm_normal, quaternion)
-        overlap = deepest_overlap(scene, data)
-        if overlap < best[0] - 1e-6:
-            best = (overlap, backoff)
-        if overlap <= settings.overlap_tolerance_m:
-            break
-    overlap, backoff = best
+        return deepest_overlap(scene, data)
+
+    steps = round(settings.backoff_max_m / settings.backoff_step_m)
+    backoffs = [k * settings.backoff_step_m for k in range(steps + 1)]
+    overlap, backoff = _least_overlap(backoffs, overlap_backed_off, tolerance)
+    _place_hand(scene, data, grasp - backoff * scene.palm_normal, quaternion)
     return grasp - backoff * scene.palm_normal, quaternion, turn, raised, backoff, overlap
 
 
@@ -232,10 +242,11 @@ def run_trial(
             pulls = rolled_out_pulls(
                 model, lifted_state, scene.object_body, list(DIRECTIONS), scene.hand_base, settings.pull
             )
-        for direction in DIRECTIONS if not settings.rollout_pulls else ():
-            trial = mujoco.MjData(model)
-            mujoco.mj_copyData(trial, model, lifted_state)
-            pulls.append(pull(model, trial, scene.object_body, direction, scene.hand_base, settings.pull))
+        else:
+            for direction in DIRECTIONS:
+                trial = mujoco.MjData(model)
+                mujoco.mj_copyData(trial, model, lifted_state)
+                pulls.append(pull(model, trial, scene.object_body, direction, scene.hand_base, settings.pull))
     weakest = min((p.slip_force_n for p in pulls), default=0.0)
     return TrialResult(
         lifted,
@@ -252,4 +263,5 @@ def run_trial(
         raised,
         backoff,
         overlap,
+        overlap > settings.overlap_tolerance_m,
     )
