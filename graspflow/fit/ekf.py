@@ -136,6 +136,10 @@ def run_filter(
     n = free.shape[0]
     n_points = Z.shape[1]
     bad_run = 0
+    state_lower = np.full(2 * n, -np.inf)
+    state_upper = np.full(2 * n, np.inf)
+    state_lower[:n] = lower
+    state_upper[:n] = upper
     for t in range(T):
         predict(x, P, dt, accel_var)
         if store_for_smoother:
@@ -185,7 +189,14 @@ def run_filter(
             if store_for_smoother:
                 gain_C[t] = 0.0
                 gain_g[t] = 0.0
-        # Joint limits: clamp the angle and stop its velocity where it would leave the range.
+        # Joint limits: a state past them is projected back in the metric of its covariance, so the
+        # angles correlated with the violating one move with it (clamping the PIP alone leaves the MCP
+        # and DIP where they compensated for it: a wrong posture that the joint limit then holds).
+        # Then each angle is clipped (round-off) and its velocity stopped where it points outwards.
+        for i in range(n):
+            if x[i] < lower[i] or x[i] > upper[i]:
+                x[:] = project_to_limits(x, P, state_lower, state_upper)
+                break
         for i in range(n):
             if x[i] < lower[i]:
                 x[i] = lower[i]
@@ -249,34 +260,63 @@ def smooth(x_filt, x_pred, P_pred, gain_C, gain_g, dt, lower, upper):
 
 @njit(cache=True)
 def project_to_limits(q, S, lower, upper):
-    """The point within the joint limits nearest to ``q`` in the metric S^-1 (S: q's covariance).
+    """The point within the limits nearest to ``q`` in the metric S^-1 (S: q's covariance).
 
-    Clamping one angle of a smoothed state would leave the angles correlated with it where they were
-    (on a tip marker, the DIP pushed past its limit had made the PIP compensate); moving them along
-    S's correlations keeps the posture consistent with the markers (estimate projection, the
-    equality-constrained Kalman estimate on the active limits). Active set grown until none is
-    violated; a final clip absorbs round-off.
+    Clamping one angle would leave the angles correlated with it where they were (on a tip marker,
+    the DIP pushed past its limit had made the PIP compensate); moving them along S's correlations
+    keeps the posture consistent with the markers (estimate projection: the equality-constrained
+    Kalman estimate on the active limits). Solved exactly as a box-constrained quadratic program by a
+    primal active-set method (Nocedal and Wright, Algorithm 16.3), started from the clipped point.
+    With the working set A held at its bounds b, the nearest point is q - S[:, A] S[A, A]^-1 (q_A - b);
+    the gradient of the objective there is -mu on A (mu = S[A, A]^-1 (q_A - b)) and zero elsewhere, so
+    a bound stays in A only while its multiplier points outwards (mu < 0 at a lower bound).
     """
     n = q.shape[0]
-    bound = np.full(n, np.nan)
-    x = q.copy()
-    for _ in range(n):
-        added = False
-        for i in range(n):
-            if np.isnan(bound[i]) and (x[i] < lower[i] - 1e-12 or x[i] > upper[i] + 1e-12):
-                bound[i] = lower[i] if x[i] < lower[i] else upper[i]
-                added = True
-        if not added:
-            break
-        active = np.flatnonzero(~np.isnan(bound))
-        S_aa = np.empty((active.size, active.size))
-        S_xa = np.empty((n, active.size))
-        for a in range(active.size):
-            for b in range(active.size):
-                S_aa[a, b] = S[active[a], active[b]]
-            for i in range(n):
-                S_xa[i, a] = S[i, active[a]]
-        x = q - S_xa @ np.linalg.solve(S_aa, q[active] - bound[active])
+    x = np.minimum(np.maximum(q, lower), upper)
+    working = np.zeros(n, dtype=np.bool_)
     for i in range(n):
-        x[i] = min(max(x[i], lower[i]), upper[i])
-    return x
+        working[i] = x[i] != q[i]
+    if not working.any():
+        return x
+    for _ in range(4 * n + 10):
+        active = np.flatnonzero(working)
+        target = q.copy()
+        mu = np.zeros(0)
+        if active.size:
+            S_aa = np.empty((active.size, active.size))
+            S_xa = np.empty((n, active.size))
+            for a in range(active.size):
+                for b in range(active.size):
+                    S_aa[a, b] = S[active[a], active[b]]
+                for i in range(n):
+                    S_xa[i, a] = S[i, active[a]]
+            mu = np.linalg.solve(S_aa, q[active] - x[active])
+            target = q - S_xa @ mu
+            for a in range(active.size):
+                target[active[a]] = x[active[a]]  # exact, against round-off
+        step = target - x
+        if np.abs(step).max() <= 1e-14:
+            # At the working set's optimum: release the bound whose multiplier points inwards most.
+            worst, release = 1e-12, -1
+            for a in range(active.size):
+                i = active[a]
+                inward = mu[a] if x[i] <= lower[i] else -mu[a]
+                if inward > worst:
+                    worst, release = inward, a
+            if release < 0:
+                break
+            working[active[release]] = False
+            continue
+        # Move towards the optimum until the first bound of a free coordinate blocks the way.
+        alpha, blocking = 1.0, -1
+        for i in range(n):
+            if working[i] or step[i] == 0.0:
+                continue
+            room = (upper[i] - x[i]) / step[i] if step[i] > 0 else (lower[i] - x[i]) / step[i]
+            if room < alpha:
+                alpha, blocking = room, i
+        x = x + alpha * step
+        if blocking >= 0:
+            x[blocking] = upper[blocking] if step[blocking] > 0 else lower[blocking]
+            working[blocking] = True
+    return np.minimum(np.maximum(x, lower), upper)
