@@ -170,8 +170,8 @@ decompose: {{methods: [pca, ica], components: 3, postures: {{source: keypoint_an
     assert angles["nis"].median() < 2.0  # no divergence: innovations stay consistent with the noise model
     residuals = read_table(out / "residuals.parquet")
     rms_mm = {m: float(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) * 1000) for m in markers}
-    # Measured 0.3-1.2 mm per marker (the ring's proximal marker the largest); the bar is 3 mm on the
-    # finger markers. Clamping a joint at its limit alone left 2.5 mm on the ring tip.
+    # Measured 0.63 mm mean, 1.22 mm at worst (the ring's proximal marker); the bar is 3 mm on the finger
+    # markers. Clamping a joint at its limit alone left 2.5 mm on the ring tip.
     assert max(rms_mm.values()) < 2.0 and np.mean(list(rms_mm.values())) < 1.0
     lower, upper = human_limits(GABICCINI26)
     fitted = angles[list(GABICCINI26)].to_numpy()
