@@ -190,22 +190,12 @@ def run_filter(
                 gain_C[t] = 0.0
                 gain_g[t] = 0.0
         # Joint limits: a state past them is projected back in the metric of its covariance, so the
-        # angles correlated with the violating one move with it (clamping the PIP alone leaves the MCP
-        # and DIP where they compensated for it: a wrong posture that the joint limit then holds).
-        # Then each angle is clipped (round-off) and its velocity stopped where it points outwards.
+        # angles and velocities correlated with the violating angle move with it (clamping the PIP alone
+        # leaves the MCP and DIP where they compensated for it: a wrong posture the limit then holds).
         for i in range(n):
             if x[i] < lower[i] or x[i] > upper[i]:
                 x[:] = project_to_limits(x, P, state_lower, state_upper)
                 break
-        for i in range(n):
-            if x[i] < lower[i]:
-                x[i] = lower[i]
-                if x[n + i] < 0:
-                    x[n + i] = 0.0
-            elif x[i] > upper[i]:
-                x[i] = upper[i]
-                if x[n + i] > 0:
-                    x[n + i] = 0.0
         x_filt[t] = x
         for i in range(n):
             var_filt[t, i] = P[i, i]
@@ -226,10 +216,10 @@ def smooth(x_filt, x_pred, P_pred, gain_C, gain_g, dt, lower, upper):
         mu_t         = lambda_t - E (g + C G^T lambda_t) - P_p^-1 c_t
         lambda_{t-1} = F^T mu_t
 
-    (E: the first n coordinates, the angles; c_t: the change the joint-limit clamp made to x_f, so a
-    solve happens only on clamped frames.) The adjoint's information matrix, which would give the
-    smoothed covariances the same way, is numerically unstable here (its error grows about 3x per
-    frame at 480 Hz), so covariances are not smoothed. Returns the smoothed states, with angles that
+    (E: the first n coordinates, the angles; c_t: the change the projection onto the joint limits made
+    to x_f, so a solve happens only on frames that reached a limit.) The adjoint's information matrix,
+    which would give the smoothed covariances the same way, is numerically unstable here (its error
+    grows about 3x per frame at 480 Hz), so covariances are not smoothed. Returns the smoothed states, with angles that
     left their limits projected back (:func:`project_to_limits`).
     """
     T, dim = x_filt.shape
@@ -244,9 +234,9 @@ def smooth(x_filt, x_pred, P_pred, gain_C, gain_g, dt, lower, upper):
         xs[t] = x_filt[t] - (Pp @ lam - G @ CGl)
         mu = lam.copy()
         mu[:n] -= g + CGl
-        clamp = x_filt[t] - (x_pred[t] + G @ g)
-        if np.abs(clamp).max() > 0.0:
-            mu -= np.linalg.solve(Pp, clamp)
+        limited = x_filt[t] - (x_pred[t] + G @ g)
+        if np.abs(limited).max() > 0.0:
+            mu -= np.linalg.solve(Pp, limited)
         for i in range(n):
             lam[i] = mu[i]
             lam[n + i] = dt * mu[i] + mu[n + i]
@@ -273,9 +263,7 @@ def project_to_limits(q, S, lower, upper):
     """
     n = q.shape[0]
     x = np.minimum(np.maximum(q, lower), upper)
-    working = np.zeros(n, dtype=np.bool_)
-    for i in range(n):
-        working[i] = x[i] != q[i]
+    working = x != q
     if not working.any():
         return x
     for _ in range(4 * n + 10):
