@@ -46,6 +46,26 @@ def _replay(model, recorder: _StepRecorder) -> float:
     return seconds
 
 
+def _recorded_trial(hand, obj, clearance_m: float):
+    """A nominal enveloping-only trial run with every mj_step recorded: (its scene's model, the recorder)."""
+    from graspflow.sim.scene import build_scene, side_approach
+    from graspflow.sim.trial import TrialSettings, run_trial
+
+    scene = build_scene(hand, obj, *side_approach(hand, obj, clearance_m))
+    recorder = _StepRecorder()
+    mujoco.mj_step = recorder
+    try:
+        run_trial(scene, hand, hand.rest, TrialSettings())
+    finally:
+        mujoco.mj_step = recorder.step
+    return scene.model, recorder
+
+
+def _replayed_seconds_per_step(hand, obj, clearance_m: float) -> float:
+    model, recorder = _recorded_trial(hand, obj, clearance_m)
+    return _replay(model, recorder) / sum(len(steps) for _, steps in recorder.segments.values())
+
+
 @benchmark
 def sim_trial() -> list[Figure]:
     from graspflow.robot.hand import load_hand
@@ -65,14 +85,9 @@ def sim_trial() -> list[Figure]:
     simulated = simulated_steps * scene.model.opt.timestep
     # baseline: the trial's own steps replayed by a bare mj_step loop (the same states, controls, mocap
     # poses and pull forces), recorded in a second run of the same trial
-    recorder = _StepRecorder()
-    mujoco.mj_step = recorder
-    try:
-        run_trial(build_scene(hand, cuboid, *side_approach(hand, cuboid)), hand, hand.rest, settings)
-    finally:
-        mujoco.mj_step = recorder.step
+    model, recorder = _recorded_trial(hand, cuboid, 0.015)
     replayed = sum(len(steps) for _, steps in recorder.segments.values())
-    bare = _replay(scene.model, recorder) * simulated_steps / replayed
+    bare = _replay(model, recorder) * simulated_steps / replayed
     return [
         figure(
             "sim_allegro_realtime_factor",
@@ -98,7 +113,6 @@ def sim_grid() -> list[Figure]:
     from graspflow.robot.hand import load_hand
     from graspflow.sim.config import JitterOptions
     from graspflow.sim.run import grasp_grid
-    from graspflow.sim.scene import build_scene, side_approach
 
     config = default_run("map")
     policies = read_table(config.run_dir / "map" / "robot_policies.parquet")
@@ -112,26 +126,21 @@ def sim_grid() -> list[Figure]:
     )
     hands = {name: load_hand(name, menagerie_root=config.map.menagerie_root) for name in cfg.hands}
     begin = time.perf_counter()
-    grasps = grasp_grid(hands, cfg, policies, seed=config.seed)
+    grasps = grasp_grid(hands, cfg, {"robot_policies": policies}, seed=config.seed)
     seconds = time.perf_counter() - begin
-    # baseline: each hand and object's bare mj_step rate (controls held closed, 2,000 steps) times its steps
+    # baseline: each hand and object's bare mj_step time per step, from its nominal enveloping-only trial
+    # recorded and replayed (the same states, controls, mocap poses and pull forces), times its steps
     bare = 0.0
     for (hand_name, object_name), trials in grasps.groupby(["hand", "object"], sort=False):
         hand, obj = hands[hand_name], cfg.object_spec(object_name)
-        scene = build_scene(hand, obj, *side_approach(hand, obj, cfg.clearance_m))
-        data = mujoco.MjData(scene.model)
-        data.ctrl[scene.hand_actuators] = hand.ctrl(hand.mid)
-        start = time.perf_counter()
-        for _ in range(2000):
-            mujoco.mj_step(scene.model, data)
-        bare += (time.perf_counter() - start) / 2000 * int(trials["steps"].sum())
+        bare += _replayed_seconds_per_step(hand, obj, cfg.clearance_m) * int(trials["steps"].sum())
     return [
         figure(
             "sim_grid_seconds",
             seconds,
             "s",
             higher_is_better=False,
-            baseline="bare mj_step loops for the same step count (each scene's rate over 2,000 steps)",
+            baseline="bare mj_step loops for the same step count (each scene's rate replaying one of its trials)",
             baseline_value=bare,
             notes=(
                 f"{len(grasps)} trials, {int(grasps['steps'].sum())} steps, one core; lifted "

@@ -24,8 +24,7 @@ def _menagerie_root(config):
 def reads(config) -> list[Input]:
     cfg = config.simulate
     items: list[Input] = []
-    if cfg.needs_policies:
-        items.append(TableInput("map", "robot_policies"))
+    items += [TableInput("map", table) for table in cfg.map_tables]
     root = _menagerie_root(config)
     files = [locate_model(hand_spec(h), path=cfg.models.get(h), menagerie_root=root) for h in cfg.hands]
     return items + [FileInput(f) for f in files if f is not None]
@@ -49,9 +48,9 @@ def run(ctx: StageContext) -> StageResult:
     root = _menagerie_root(ctx.config)
     sources = {name: HandSource(name, cfg.models.get(name), root) for name in cfg.hands}
     hands = {name: load_hand(name, path=cfg.models.get(name), menagerie_root=root) for name in cfg.hands}
-    policies = ctx.read("map", "robot_policies") if cfg.needs_policies else None
+    tables = {table: ctx.read("map", table) for table in cfg.map_tables}
     snapshots: dict = {}
-    grasps = grasp_grid(hands, cfg, policies, ctx.progress, seed=ctx.config.seed, sources=sources, snapshots=snapshots)
+    grasps = grasp_grid(hands, cfg, tables, ctx.progress, seed=ctx.config.seed, sources=sources, snapshots=snapshots)
     own = "".join(f"; {hand} also {', '.join(names)}" for hand, names in cfg.hand_objects.items())
     summary = [f"{len(grasps)} trials: {', '.join(cfg.hands)} x {len(cfg.objects)} objects{own}"]
     for hand, frame in grasps[grasps["sweep"] == ""].groupby("hand", sort=False):
@@ -78,10 +77,10 @@ def run(ctx: StageContext) -> StageResult:
     }
     if cfg.render:
         summary.append(_snapshot_sheet(ctx, snapshots))
-    tables = {"grasps": Table(grasps, columns)}
+    out = {"grasps": Table(grasps, columns)}
     if cfg.sweeps is not None:
         sweeps = sweep_table(grasps)
-        tables["sweeps"] = Table(
+        out["sweeps"] = Table(
             sweeps,
             {
                 "success_rate": Column("", "trials whose grip held 10 m N in all six directions, over trials"),
@@ -93,23 +92,24 @@ def run(ctx: StageContext) -> StageResult:
         for (hand, obj, sweep), frame in sweeps.groupby(["hand", "object", "sweep"], sort=False):
             rates = ", ".join(f"{v:g}: {r:.2f}" for v, r in zip(frame["value"], frame["success_rate"], strict=True))
             summary.append(f"{hand} {obj} {sweep} sweep, success rate by value: {rates}")
-    return StageResult(tables, summary)
+    return StageResult(out, summary)
 
 
 STAGE = Stage(
     name="simulate",
-    code_version="5",
+    code_version="6",
     section=SimulateConfig,
     reads=reads,
     writes=Outputs(tables=("grasps", "sweeps"), files=(SNAPSHOTS,)),
     run=run,
     figures=FIGURES,
     help=(
-        "Grasp trials in MuJoCo (seed 002 Table I): each hand approaches each object from the side, preshapes by "
-        "the iCub policy of map's robot_policies (k primitives) or not at all, closes by kinematic enveloping "
+        "Grasp trials in MuJoCo (seed 002 Table I): each hand approaches each object (from the side, or as "
+        "simulate.approach says), preshapes by the iCub policy of map's robot_policies (k primitives), by the "
+        "object's grasp type (robot_grasp_types, robot_postures) or not at all, closes by kinematic enveloping "
         "(Algorithm 1), lifts 10 cm and resists pulls in six directions; graded by the weakest slip force "
-        "(Table II); optional friction and mass sweeps with success rates. Reads map robot_policies and the "
-        "hands' models; writes <run_dir>/simulate/grasps, sweeps and figures."
+        "(Table II); optional friction and mass sweeps with success rates. Reads the map tables its modes "
+        "need and the hands' models; writes <run_dir>/simulate/grasps, sweeps and figures."
     ),
 )
 app = single_stage_app(STAGE)

@@ -286,24 +286,28 @@ def test_simulate_stage_grades_every_hand_object_and_mode(small_map_run):
     from graspflow.io.artifacts import read_table
     from stages.main import app
 
+    root = small_map_run[0]
+    label = read_table(root / "run" / "map" / "robot_postures.parquet")["label"].iloc[0]  # a recorded grasp type
     section = (
         "simulate:\n  hands: [icub, rbo3]\n  objects: [cuboid, cylinder]\n  policy_k: [2]\n"
-        "  hand_objects: {rbo3: [lemon]}\n"
+        "  hand_objects: {rbo3: [lemon]}\n  modes: [policy, enveloping, posture]\n"
+        f"  grasp_types: {{cuboid: {label}, cylinder: {label}, lemon: {label}}}\n"
+        "  approach: {cylinder: {direction: top}}\n"
     )
     root, config = _simulate_config(small_map_run, section, "simulate.yaml")
     result = CliRunner().invoke(app, ["run", str(config)])
     assert result.exit_code == 0, result.output
     grasps = read_table(root / "run" / "simulate" / "grasps.parquet")
-    assert len(grasps) == 2 * 2 * 2 + 2  # the lemon for the RBO Hand 3 alone
+    assert len(grasps) == 2 * 2 * 3 + 3  # the lemon for the RBO Hand 3 alone
     assert set(grasps[grasps.object == "lemon"].hand) == {"rbo3"}
-    assert set(zip(grasps["mode"], grasps["k"], strict=True)) == {("policy", 2), ("enveloping", 0)}
+    modes = {("policy", 2), ("enveloping", 0), ("posture", 0)}
+    assert set(zip(grasps["mode"], grasps["k"], strict=True)) == modes
     assert grasps.grade.between(0, 4).all() and (grasps.grade[~grasps.lifted] == 0).all()
     lifted = grasps[grasps.lifted]
     assert (lifted.weakest_slip_n > 0).all() and (
         lifted[[c for c in grasps if c.startswith("slip_")]].notna()
     ).all().all()
-    icub = grasps[grasps.hand == "icub"]
-    assert icub.enveloping_success.notna().all()  # the iCub's flexion motors envelop; the RBO's pressures do not
+    assert grasps.enveloping_success.notna().all()  # the iCub's flexion motors envelop, and the RBO's pressures
     assert (root / "run" / "simulate" / "figures" / "table_i.png").is_file()
     if "snapshots skipped" not in result.output:  # a snapshot per hand and object, the lemon's too
         from PIL import Image
@@ -325,6 +329,16 @@ def test_simulate_stage_grades_every_hand_object_and_mode(small_map_run):
         ("simulate:\n  hands: [icub]\n  sweeps: {objects: [anvil]}\n", "unknown object 'anvil'"),
         ("simulate:\n  hands: [icub]\n  sweeps: {friction: [0.5, 2.5]}\n", "friction 2.5 is outside (0, 2]"),
         ("simulate:\n  hands: [icub]\n  sweeps: {hands: [leap]}\n", "'leap' is not one of simulate.hands"),
+        ("simulate:\n  hands: [icub]\n  approach: {anvil: {direction: top}}\n", "'anvil' is not an object of the run"),
+        (
+            "simulate:\n  hands: [icub]\n  objects: [cuboid]\n  modes: [posture]\n  grasp_types: {cylinder: tripod}\n",
+            "need simulate.grasp_types for 'cuboid'",
+        ),
+        (
+            "simulate:\n  hands: [icub]\n  objects: [cuboid]\n  modes: [posture]\n  grasp_types: {cuboid: tip_pinch}\n",
+            "no position posture of a 'tip_pinch' trial for icub",
+        ),
+        ("simulate:\n  hands: [icub]\n  objects: [cuboid]\n  modes: [grasp_type]\n", "robot_grasp_types"),
         (
             "simulate:\n  hands: [icub]\n  objects: [brick]\n"
             "  custom: {brick: {shape: box, size: [0.02, 0.02, -0.01], mass: 0.1}}\n",
@@ -394,7 +408,7 @@ def test_the_same_grasp_holds_more_with_friction_and_never_more_with_mass(menage
 
     allegro = load_hand("allegro", menagerie_root=menagerie_root)
     cfg = _sweep_config(friction=[0.3, 0.6, 0.9, 1.2], mass_kg=[0.05, 0.1, 0.2], during="pulls")
-    grasps = grasp_grid({"allegro": allegro}, cfg, None)
+    grasps = grasp_grid({"allegro": allegro}, cfg, {})
     by_friction = grasps[grasps.sweep == "friction"].sort_values("mu")
     by_mass = grasps[grasps.sweep == "mass_kg"].sort_values("mass_kg")
     assert list(by_friction.mu) == [0.3, 0.6, 0.9, 1.2] and list(by_mass.mass_kg) == [0.05, 0.1, 0.2]
@@ -451,13 +465,13 @@ def test_the_same_seed_gives_the_same_grasps_and_dask_gives_joblib_s(icub):
 
     jitter = JitterOptions(samples=2, position_m=0.004, angle_deg=6.0)
     cfg = SimulateConfig(hands=["icub"], objects=["cylinder"], modes=["enveloping"], jitter=jitter)
-    first = grasp_grid({"icub": icub}, cfg, None, seed=4).drop(columns="wall_s")
-    again = grasp_grid({"icub": icub}, cfg, None, seed=4).drop(columns="wall_s")
-    other = grasp_grid({"icub": icub}, cfg, None, seed=5).drop(columns="wall_s")
+    first = grasp_grid({"icub": icub}, cfg, {}, seed=4).drop(columns="wall_s")
+    again = grasp_grid({"icub": icub}, cfg, {}, seed=4).drop(columns="wall_s")
+    other = grasp_grid({"icub": icub}, cfg, {}, seed=5).drop(columns="wall_s")
     assert first.equals(again) and len(first) == 2
     assert not np.allclose(first.jitter_turn_deg, other.jitter_turn_deg)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         spread = cfg.model_copy(update={"executor": DaskExecutor(kind="dask", address=cluster.scheduler_address)})
         sources = {"icub": HandSource("icub", None, None)}
-        on_dask = grasp_grid({"icub": icub}, spread, None, seed=4, sources=sources).drop(columns="wall_s")
+        on_dask = grasp_grid({"icub": icub}, spread, {}, seed=4, sources=sources).drop(columns="wall_s")
     assert on_dask.equals(first)

@@ -140,7 +140,7 @@ class RobotHand:
             spec.scale,
         )
         self.actuators = tuple(self.model.actuator(a).name for a in range(self.model.nu))
-        self._ctrl_matrix, self._ctrl_offset = _ctrl_map(self.model, self.qpos_index, self.dof_index)
+        self._ctrl_matrix, self._ctrl_offset, self._moments = _ctrl_map(self.model, self.qpos_index, self.dof_index)
 
     @property
     def scale(self) -> float:
@@ -170,6 +170,20 @@ class RobotHand:
         limited = self.model.actuator_ctrllimited.astype(bool)
         low, high = self.model.actuator_ctrlrange[:, 0], self.model.actuator_ctrlrange[:, 1]
         return np.where(limited, np.clip(values, low, high), values)
+
+    def closing_units(self, actuators: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        """Per actuator, the control change and the actuator-length change of one radian of closing: a
+        servo's target is its length (a joint's angle, a tendon's summed angles), so both are 1; a force
+        input (a soft finger's pressure) has no target length, so its unit is the pressure that bends its
+        joints one radian each in free motion, and its length over its summed moment arms reads their mean
+        angle."""
+        rows = np.array([self.actuators.index(a) for a in actuators], dtype=int)
+        ctrl_per_rad, length_per_rad = np.ones(len(rows)), np.ones(len(rows))
+        force = self.model.actuator_biastype[rows] == mujoco.mjtBias.mjBIAS_NONE
+        support = self._moments[rows] != 0
+        ctrl_per_rad[force] = (self._ctrl_matrix[rows] * support).sum(axis=1)[force]
+        length_per_rad[force] = np.abs(self._moments[rows]).sum(axis=1)[force]
+        return ctrl_per_rad, length_per_rad
 
     def self_penetration(self, q: np.ndarray) -> float:
         """The deepest overlap (metres, >= 0) between the hand's own colliding geoms in posture ``q``."""
@@ -233,7 +247,8 @@ def _farthest_point(model: mujoco.MjModel, data: mujoco.MjData, body: int, ancho
 
 
 def _ctrl_map(model: mujoco.MjModel, qpos_index: np.ndarray, dof_index: np.ndarray):
-    """(n_actuators, n_hinges) matrix and offset: each control as an affine function of the hinges."""
+    """(n_actuators, n_hinges) matrix and offset: each control as an affine function of the hinges; and
+    the actuators' moment arms on the hinges (actuator length per hinge angle)."""
     column = {int(address): k for k, address in enumerate(qpos_index)}
     n = len(qpos_index)
     moments = np.zeros((model.nu, n))  # actuator length per hinge angle (its moment arm on each hinge)
@@ -260,4 +275,4 @@ def _ctrl_map(model: mujoco.MjModel, qpos_index: np.ndarray, dof_index: np.ndarr
         solve = np.linalg.pinv(torque_per_ctrl)
         matrix[forces] = solve * stiffness
         offset[forces] = -solve @ (stiffness * springref)
-    return matrix, offset
+    return matrix, offset, moments

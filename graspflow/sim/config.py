@@ -62,6 +62,36 @@ class SweepOptions(StrictModel):
         return values
 
 
+# Each catalogue object's grasp type, as Cutkosky (1989) would name a person's grasp of it (seed 001's and
+# seed 002's objects; neither paper names one): what modes grasp_type and posture preshape by.
+OBJECT_GRASP_TYPES = {
+    "cuboid": "medium_wrap",
+    "cylinder": "medium_wrap",
+    "telephone_receiver": "medium_wrap",
+    "bundled_markers": "medium_wrap",
+    "fencing_handle": "light_tool",
+    "cd_case": "thumb_2_finger",
+    "mouse": "thumb_4_finger",
+    "drinking_glass": "large_diameter",
+    "banana": "medium_wrap",
+    "wooden_block": "tripod",
+    "lemon": "sphere",
+}
+
+Mode = Literal["enveloping", "policy", "grasp_type", "posture"]
+
+
+class ApproachOverride(StrictModel):
+    """How the hand approaches one object, where the side approach at mid-height does not suit it."""
+
+    direction: Literal["side", "top"] = Field("side", description="side: palm towards +x; top: palm down")
+    clearance_m: PositiveFloat | None = Field(None, description="palm to object skin (default: simulate's)")
+    height_m: float = Field(0.0, description="side approach: the grasp point's height above the object's centre")
+    turns_deg: list[float] | None = Field(
+        None, description="turns about the approach axis to try, in order, for a start clear of the table"
+    )
+
+
 class SimulateConfig(StrictModel):
     hands: list[str] = Field(["shadow", "allegro", "leap", "icub", "rbo3"], description="hands of the registry")
     objects: list[str] = Field(list(SEED_002_OBJECTS), description="catalogue names or names in `custom`")
@@ -70,9 +100,19 @@ class SimulateConfig(StrictModel):
         {}, description="hand -> objects only that hand grasps, after the shared ones (seed 001 Fig. 7: rbo3)"
     )
     friction: float | None = Field(None, description="one friction for every object (None: each its own)")
-    modes: list[Literal["enveloping", "policy"]] = Field(
-        ["policy", "enveloping"], description="seed 002 Table I: preshape by the policy, or enveloping only"
+    modes: list[Mode] = Field(
+        ["policy", "enveloping"],
+        description="seed 002 Table I: preshape by the policy, or enveloping only; grasp_type: by the mean of the "
+        "taxonomy eigenspace named after the object's grasp type (map's robot_grasp_types); posture: by a recorded "
+        "grasp of that type (map's robot_postures)",
     )
+    grasp_types: dict[str, str] = Field(
+        OBJECT_GRASP_TYPES, description="object -> its grasp type (a taxonomy name) for modes grasp_type and posture"
+    )
+    preshape_method: Literal["position", "joint"] = Field(
+        "position", description="map's retargeting method of the grasp_type and posture preshapes"
+    )
+    approach: dict[str, ApproachOverride] = Field({}, description="object -> its own approach")
     policy_k: list[PositiveInt] = Field([3, 2, 1], description="primitives of the policies used as preshapes")
     policy_object: str = Field("cuboid", description="the object whose learned policy preshapes every grasp")
     clearance_m: PositiveFloat = Field(0.015, description="palm to object skin at the approach")
@@ -108,10 +148,31 @@ class SimulateConfig(StrictModel):
             raise ValueError(f"friction {friction} is outside (0, 2]")
         return friction
 
+    @model_validator(mode="after")
+    def _typed_objects(self):
+        if {"grasp_type", "posture"} & set(self.modes):
+            names = list(self.objects) + [o for extra in self.hand_objects.values() for o in extra]
+            untyped = [o for o in names if o not in self.grasp_types]
+            if untyped:
+                raise ValueError(f"modes grasp_type and posture need simulate.grasp_types for {untyped[0]!r}")
+        return self
+
+    @model_validator(mode="after")
+    def _approached_objects(self):
+        names = {*self.objects, *self.custom, *(o for extra in self.hand_objects.values() for o in extra)}
+        names |= set(self.sweeps.objects) if self.sweeps is not None else set()
+        stray = sorted(set(self.approach) - names)
+        if stray:
+            raise ValueError(f"simulate.approach: {stray[0]!r} is not an object of the run")
+        return self
+
     @property
-    def needs_policies(self) -> bool:
-        """Whether a trial preshapes by map's robot_policies (mode policy, in the grid or the sweeps)."""
-        return "policy" in self.modes or (self.sweeps is not None and self.sweeps.mode == "policy")
+    def map_tables(self) -> list[str]:
+        """The map tables the trials preshape from: robot_policies (mode policy, in the grid or the sweeps),
+        robot_grasp_types (mode grasp_type), robot_postures (mode posture)."""
+        policy = "policy" in self.modes or (self.sweeps is not None and self.sweeps.mode == "policy")
+        wanted = {"robot_policies": policy, "robot_grasp_types": "grasp_type" in self.modes}
+        return [table for table, used in (wanted | {"robot_postures": "posture" in self.modes}).items() if used]
 
     def object_specs(self, hand: str | None = None):
         """The objects to grasp (with ``hand``, that hand's: the shared ones, then its own), checked

@@ -3,8 +3,10 @@
 Every command period each enveloping actuator's target rises by ``c`` (2.5 degrees); a joint is
 stationary once its encoder (the actuator's length: a joint angle, or a tendon's summed angles) moved
 less than ``x_f`` (10 degrees) over the last ``t_f / T`` commands (seed 002: t_f = 10 s at T = 1.6 s,
-so 7 commands). The grasp succeeds when at least P = ceil(6/9 x n) of the n enveloping joints are
-stationary (seed 002: 6 of the iCub's 9). A target that reaches its limit stops rising; when all have,
+so 7 commands). A force input (a soft finger's pressure) has no target angle: its step is the pressure
+that bends its joints ``c`` each in free motion, and its encoder the mean angle of its joints. The grasp
+succeeds when at least P = ceil(6/9 x n) of the n enveloping joints are stationary (seed 002: 6 of the
+iCub's 9). A target that reaches its limit stops rising; when all have,
 enveloping ends. Torques stay within each actuator's forcerange, so a stalled finger squeezes with a
 bounded force however far its target runs ahead.
 """
@@ -45,29 +47,36 @@ def envelope(
     actuators: np.ndarray,
     signs: np.ndarray,
     settings: EnvelopeSettings = EnvelopeSettings(),
+    ctrl_per_rad: np.ndarray | None = None,
+    length_per_rad: np.ndarray | None = None,
 ) -> EnvelopeResult:
-    """Algorithm 1 on ``actuators`` (position servos; ``signs`` +1 where a rising control closes the
-    hand) from the current state, which ``data`` keeps."""
+    """Algorithm 1 on ``actuators`` (``signs`` +1 where a rising control closes the hand) from the current
+    state, which ``data`` keeps. ``ctrl_per_rad`` and ``length_per_rad`` (RobotHand.closing_units; default
+    1, a position servo's) turn the increment into a control step and the actuator's length into its
+    encoder angle."""
     actuators, signs = np.asarray(actuators, dtype=int), np.asarray(signs, dtype=float)
+    ones = np.ones(len(actuators))
+    ctrl_per_rad = ones if ctrl_per_rad is None else np.asarray(ctrl_per_rad, dtype=float)
+    length_per_rad = ones if length_per_rad is None else np.asarray(length_per_rad, dtype=float)
     needed = max(1, math.ceil(settings.stationary_share * len(actuators) - 1e-9))
-    step = np.deg2rad(settings.increment_deg)
+    step = np.deg2rad(settings.increment_deg) * ctrl_per_rad
     low, high = model.actuator_ctrlrange[actuators, 0], model.actuator_ctrlrange[actuators, 1]
     limited = model.actuator_ctrllimited[actuators].astype(bool)
     steps_per_command = max(1, round(settings.period_s / model.opt.timestep))
-    history = [data.actuator_length[actuators].copy()]
+    history = [data.actuator_length[actuators] / length_per_rad]
     target = data.ctrl[actuators].copy()
     moving = np.ones(len(actuators), dtype=bool)
     stationary = np.zeros(len(actuators), dtype=bool)
     ended_by, command = "commands", 0
     for command in range(1, settings.max_commands + 1):  # noqa: B007 (the count is reported)
-        target[moving] += signs[moving] * step
+        target[moving] += signs[moving] * step[moving]
         at_limit = limited & ((target >= high) | (target <= low))
         target = np.where(limited, np.clip(target, low, high), target)
         moving &= ~at_limit
         data.ctrl[actuators] = target
         for _ in range(steps_per_command):
             mujoco.mj_step(model, data)
-        history.append(data.actuator_length[actuators].copy())
+        history.append(data.actuator_length[actuators] / length_per_rad)
         if len(history) > settings.horizon_commands:
             moved = np.abs(history[-1] - history[-1 - settings.horizon_commands])
             stationary = moved < np.deg2rad(settings.threshold_deg)

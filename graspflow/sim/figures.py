@@ -14,6 +14,9 @@ def _grid(grasps: pd.DataFrame) -> pd.DataFrame:
     return grasps[grasps["sweep"] == ""] if "sweep" in grasps.columns else grasps
 
 
+MODE_LABELS = {"policy": "k = {k}", "enveloping": "envelope only", "grasp_type": "grasp type", "posture": "recorded"}
+
+
 def table_i(grasps: pd.DataFrame):
     """Seed 002 Table I's analog: each hand's grade (0-4) per object and preshape mode (the mean over the
     jitter samples when there are several)."""
@@ -22,7 +25,7 @@ def table_i(grasps: pd.DataFrame):
     hands = list(dict.fromkeys(grasps["hand"]))
     objects = list(dict.fromkeys(grasps["object"]))
     rows = list(dict.fromkeys(zip(grasps["mode"], grasps["k"], strict=True)))
-    labels = [f"k = {k}" if mode == "policy" else "envelope only" for mode, k in rows]
+    labels = [MODE_LABELS[mode].format(k=k) for mode, k in rows]
     fig, axes = plt.subplots(1, len(hands), figsize=(2.2 + 0.45 * len(objects) * len(hands), 2.6), squeeze=False)
     for ax, hand in zip(axes[0], hands, strict=True):
         mine = grasps[grasps["hand"] == hand].groupby(["mode", "k", "object"])["grade"].mean()

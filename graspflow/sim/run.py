@@ -13,29 +13,17 @@ import pandas as pd
 
 from graspflow.config.executors import JoblibExecutor, map_jobs
 from graspflow.errors import InputError
-from graspflow.map.policies import takes_encoders
 from graspflow.robot.hand import RobotHand, load_hand
-from graspflow.sim.config import JitterOptions, SimulateConfig
+from graspflow.sim.config import ApproachOverride, JitterOptions, SimulateConfig
+from graspflow.sim.preshapes import grasp_type_preshape, policy_preshape, recorded_preshape
 from graspflow.sim.pull import DIRECTIONS, PullSettings
-from graspflow.sim.scene import ObjectSpec, build_scene, side_approach
+from graspflow.sim.scene import ObjectSpec, approach_pose, build_scene
 from graspflow.sim.snapshots import snapshot, why_unavailable
 from graspflow.sim.sweeps import jitter_approach, jitter_rng
 from graspflow.sim.trial import TrialResult, TrialSettings, run_trial
 
 GRAVITY = 9.81
 DEXGRASPBENCH_FORCE_PER_KG = 10.0  # N per kg of object: its test force along each axis
-
-
-def policy_preshape(policies: pd.DataFrame, hand: RobotHand, name: str, obj: str, k: int) -> np.ndarray:
-    """The end of the hand's k-primitive policy for ``obj`` (map's ``robot_policies``): by the hand's own
-    ``icub9`` table where it has one (the iCub), else by fingertip retargeting."""
-    method = "joint" if takes_encoders(hand) else "position"
-    rows = policies[(policies["hand"] == name) & (policies["method"] == method) & (policies["object"] == obj)]
-    rows = rows[rows["k"] == k]
-    if rows.empty:
-        raise InputError(f"simulate: robot_policies has no {method} policy of {obj!r} with k = {k} for {name}")
-    last = rows.loc[rows["t"].idxmax()]
-    return last[[f"q_{j}" for j in hand.joints]].to_numpy(dtype=float)
 
 
 def failure(result: TrialResult) -> str:
@@ -63,6 +51,7 @@ class TrialJob:
     sample: int = 0  # the jitter sample
     shift_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     turn_rad: float = 0.0
+    turns_deg: tuple[float, ...] | None = None  # the object's own approach turns (None: the trial's)
     sweep: str = ""  # "" for the Table I grid, else the swept variable: friction or mass_kg
     grasped: ObjectSpec | None = None  # the object as grasped, when only the pulls see ``obj``'s values
     snapshot: bool = False  # draw the state after the lift and hold
@@ -135,6 +124,8 @@ def run_job(job: TrialJob, hand: RobotHand | HandSource, settings: TrialSettings
     grasped = job.obj
     if job.grasped is not None:
         grasped, settings = job.grasped, replace(settings, pull_mu=job.obj.friction, pull_mass_kg=job.obj.mass)
+    if job.turns_deg is not None:
+        settings = replace(settings, approach_turns_deg=job.turns_deg)
     begin = time.perf_counter()
     scene = build_scene(hand, grasped, job.rotation, job.origin)
     image = []
@@ -146,50 +137,75 @@ def run_job(job: TrialJob, hand: RobotHand | HandSource, settings: TrialSettings
     return row
 
 
+Preshapes = Callable[[str, int, str], np.ndarray]  # (mode, k, object) -> the preshape's joint values
+
+
 def _jobs_for(
     name: str,
-    hand: RobotHand,
     obj: ObjectSpec,
     modes: list[tuple[str, int]],
-    preshapes: Mapping[int, np.ndarray],
+    preshape: Preshapes,
+    hand: RobotHand,
     cfg: SimulateConfig,
     jitter: JitterOptions,
     seed: int,
     sweep: str = "",
     grasped: ObjectSpec | None = None,
 ) -> list[TrialJob]:
-    rotation, origin = side_approach(hand, grasped or obj, cfg.clearance_m)
+    override = cfg.approach.get(obj.name, ApproachOverride())
+    clearance = override.clearance_m or cfg.clearance_m
+    rotation, origin = approach_pose(hand, grasped or obj, clearance, override.direction, override.height_m)
+    turns = None if override.turns_deg is None else tuple(override.turns_deg)
     jobs = []
     for mode, k in modes:
-        preshape = hand.rest if mode == "enveloping" else preshapes[k]
+        shape = preshape(mode, k, obj.name)
         for sample in range(jitter.samples):
             pose, shift, turn = (rotation, origin), np.zeros(3), 0.0
             if jitter.position_m > 0 or jitter.angle_deg > 0:
                 # the same samples at every value of a sweep: each jittered grasp is compared with itself
                 rng = jitter_rng(seed, name, obj.name, mode, str(k), sweep, sample=sample)
                 *pose, shift, turn = jitter_approach(rotation, origin, obj, rng, jitter.position_m, jitter.angle_deg)
-            jobs.append(TrialJob(name, obj, mode, k, preshape, *pose, sample, tuple(shift), turn, sweep, grasped))
+            jobs.append(TrialJob(name, obj, mode, k, shape, *pose, sample, tuple(shift), turn, turns, sweep, grasped))
     return jobs
 
 
+def _preshapes(name: str, hand: RobotHand, cfg: SimulateConfig, tables: Mapping[str, pd.DataFrame]) -> Preshapes:
+    """The hand's preshape of each mode, k and object, from map's tables (looked up once each)."""
+    found: dict[tuple[str, int, str], np.ndarray] = {}
+
+    def preshape(mode: str, k: int, obj: str) -> np.ndarray:
+        key = (mode, k, obj if mode in ("grasp_type", "posture") else "")
+        if key not in found:
+            if mode == "enveloping":
+                found[key] = hand.rest
+            elif mode == "policy":
+                found[key] = policy_preshape(tables["robot_policies"], hand, name, cfg.policy_object, k)
+            elif mode == "grasp_type":
+                table = tables["robot_grasp_types"]
+                found[key] = grasp_type_preshape(table, hand, name, cfg.grasp_types[obj], cfg.preshape_method)
+            else:
+                table = tables["robot_postures"]
+                found[key] = recorded_preshape(table, hand, name, cfg.grasp_types[obj], cfg.preshape_method)
+        return found[key]
+
+    return preshape
+
+
 def trial_jobs(
-    hands: Mapping[str, RobotHand], cfg: SimulateConfig, policies: pd.DataFrame | None, seed: int = 0
+    hands: Mapping[str, RobotHand], cfg: SimulateConfig, tables: Mapping[str, pd.DataFrame], seed: int = 0
 ) -> list[TrialJob]:
-    """The Table I grid (every hand, object and mode, each policy k and enveloping only, times the jitter
-    samples), then the sweeps (one grasp per hand and object while the object's friction or mass changes)."""
-    if cfg.needs_policies and policies is None:
-        raise InputError("simulate: mode policy needs map's robot_policies", hint="run the map stage with policies")
-    modes = [("policy", k) for k in cfg.policy_k] * ("policy" in cfg.modes) + [("enveloping", 0)] * (
-        "enveloping" in cfg.modes
-    )
+    """The Table I grid (every hand, object and mode, each policy k, times the jitter samples), then the
+    sweeps (one grasp per hand and object while the object's friction or mass changes). ``tables`` holds
+    the map tables that the modes preshape from (:attr:`SimulateConfig.map_tables`)."""
+    missing = [t for t in cfg.map_tables if t not in tables]
+    if missing:
+        raise InputError(f"simulate: the modes need map's {missing[0]}", hint="run the map stage with it")
+    modes = [(mode, k) for mode in cfg.modes for k in (cfg.policy_k if mode == "policy" else [0])]
     jobs = []
     for name, hand in hands.items():
-        wanted = {k for mode, k in modes if mode == "policy"}
-        if cfg.sweeps is not None and cfg.sweeps.mode == "policy":
-            wanted.add(cfg.sweeps.k)
-        preshapes = {k: policy_preshape(policies, hand, name, cfg.policy_object, k) for k in sorted(wanted)}
+        preshape = _preshapes(name, hand, cfg, tables)
         for obj in cfg.object_specs(name):
-            jobs += _jobs_for(name, hand, obj, modes, preshapes, cfg, cfg.jitter, seed)
+            jobs += _jobs_for(name, obj, modes, preshape, hand, cfg, cfg.jitter, seed)
         sweeps = cfg.sweeps
         if sweeps is None or (sweeps.hands is not None and name not in sweeps.hands):
             continue
@@ -198,10 +214,10 @@ def trial_jobs(
             grasped = base if sweeps.during == "pulls" else None
             for friction in sweeps.friction:
                 obj = replace(base, friction=friction)
-                jobs += _jobs_for(name, hand, obj, mode, preshapes, cfg, sweeps.jitter, seed, "friction", grasped)
+                jobs += _jobs_for(name, obj, mode, preshape, hand, cfg, sweeps.jitter, seed, "friction", grasped)
             for mass in sweeps.mass_kg:
                 obj = replace(base, mass=mass)
-                jobs += _jobs_for(name, hand, obj, mode, preshapes, cfg, sweeps.jitter, seed, "mass_kg", grasped)
+                jobs += _jobs_for(name, obj, mode, preshape, hand, cfg, sweeps.jitter, seed, "mass_kg", grasped)
     if cfg.render:  # one snapshot per hand and object: its nominal enveloping-only trial of the grid
         jobs = [
             replace(j, snapshot=True) if j.sweep == "" and j.mode == "enveloping" and j.sample == 0 else j for j in jobs
@@ -212,7 +228,7 @@ def trial_jobs(
 def grasp_grid(
     hands: Mapping[str, RobotHand],
     cfg: SimulateConfig,
-    policies: pd.DataFrame | None,
+    tables: Mapping[str, pd.DataFrame],
     progress: Callable | None = None,
     seed: int = 0,
     sources: Mapping[str, HandSource] | None = None,
@@ -222,7 +238,7 @@ def grasp_grid(
     processes where the hands are); ``progress(description, total)`` makes the progress bar. Each snapshot
     trial puts (its image, or the reason none could be drawn; whether it lifted) into ``snapshots`` by
     (hand, object)."""
-    jobs = trial_jobs(hands, cfg, policies, seed)
+    jobs = trial_jobs(hands, cfg, tables, seed)
     in_process = isinstance(cfg.executor, JoblibExecutor) and cfg.executor.workers == 1
     if not in_process and sources is None:
         raise ValueError("grasp_grid: workers need the hands' sources")

@@ -171,13 +171,24 @@ def build_scene(
 # The human palm frame of a side approach: palmar (-z) towards +x, the fingers along -y, the thumb up
 # (the index above the other fingers, as a hand takes a standing object from the side).
 SIDE_APPROACH = np.column_stack([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
+# From above: palmar down, the fingers along +x (across a box's first side), the thumb towards +y.
+TOP_APPROACH = np.column_stack([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 PALM_CENTRE = np.array([0.07, 0.0, -0.015])  # where an object sits in a power grasp, human palm frame (m)
 
 
+def approach_pose(
+    hand: RobotHand, obj: ObjectSpec, clearance_m: float = 0.015, direction: str = "side", height_m: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The palm frame (rotation, origin) that faces the object from its side (at ``height_m`` above its
+    centre) or from above, the palm's centre (scaled to the hand) on the line through the object's centre
+    and ``clearance_m`` from its skin."""
+    rotation = SIDE_APPROACH if direction == "side" else TOP_APPROACH
+    depth = obj.size[0] if direction == "side" else obj.half_height()  # the object's half size along the approach
+    centre = np.array([0.0, 0.0, TABLE_TOP_Z + obj.half_height() + (height_m if direction == "side" else 0.0)])
+    palm_point = PALM_CENTRE * hand.scale - np.array([0.0, 0.0, depth + clearance_m])
+    return rotation, centre - rotation @ palm_point
+
+
 def side_approach(hand: RobotHand, obj: ObjectSpec, clearance_m: float = 0.015) -> tuple[np.ndarray, np.ndarray]:
-    """The palm frame (rotation, origin) that faces the object from its side at mid-height, the object's
-    axis across the palm at the palm's centre (scaled to the hand) and ``clearance_m`` from its skin."""
-    half_width = obj.size[0]  # along the approach (x): a box's half size, a cylinder's or sphere's radius
-    centre = np.array([0.0, 0.0, TABLE_TOP_Z + obj.half_height()])
-    palm_point = PALM_CENTRE * hand.scale - np.array([0.0, 0.0, half_width + clearance_m])
-    return SIDE_APPROACH, centre - SIDE_APPROACH @ palm_point
+    """The palm frame that faces the object from its side at mid-height (:func:`approach_pose`)."""
+    return approach_pose(hand, obj, clearance_m)

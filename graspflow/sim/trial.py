@@ -212,7 +212,7 @@ def run_trial(
         names = list(hand.spec.envelope)
         actuators = scene.hand_actuators[[hand.actuators.index(a) for a in names]]
         signs = np.array([hand.spec.envelope[a] for a in names], dtype=float)
-        enveloping = envelope(model, data, actuators, signs, settings.envelope)
+        enveloping = envelope(model, data, actuators, signs, settings.envelope, *hand.closing_units(names))
     mu = float(model.geom_friction[model.body_geomadr[scene.object_body], 0])
     quality = contact_quality(scene, data, mu) if hand is not None else 0.0
     if hand is not None:

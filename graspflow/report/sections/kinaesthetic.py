@@ -130,7 +130,7 @@ def _table_i(inputs: SectionInputs) -> ReportTable:
     }
     rows = []
     for (obj, mode, k), _ in grid.groupby(["object", "mode", "k"], sort=False):
-        preshape = f"k = {k}" if mode == "policy" else "enveloping only"
+        preshape = {"policy": f"k = {k}", "enveloping": "enveloping only"}.get(mode, mode.replace("_", " "))
         cells = [Cell(obj.replace("_", " ")), Cell(preshape)]
         known = paper.get((obj, mode, int(k)))
         cells.append(Cell.number(known.value, 0, paper=known.id) if known is not None else Cell("-"))

@@ -28,6 +28,9 @@ couplings:
   little_s4: {little_s1: 1.0}
   thumb_s2: {thumb_s1: 1.0}
   thumb_s3: {thumb_s1: 1.0}
+# Kinematic enveloping inflates the four fingers and the thumb's flexion; the thumb's opposition is the
+# preshape's.
+envelope: {index: 1, middle: 1, ring: 1, little: 1, thumb: 1}
 # Seed 001's normalisation: a digit's input is its mean flexion over 90 degrees, so a segment bends a
 # quarter of the human digit's summed flexion (input 1 = 4 x 67.5 = 3 x 90 degrees).
 joint_map:
