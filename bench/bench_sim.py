@@ -111,6 +111,7 @@ def sim_grid() -> list[Figure]:
     """Seed 002's Table I grid with three jittered approaches: 5 hands x 8 objects x 4 modes x 3 samples."""
     from graspflow.io.artifacts import read_table
     from graspflow.robot.hand import load_hand
+    from graspflow.config.executors import JoblibExecutor
     from graspflow.sim.config import JitterOptions
     from graspflow.sim.run import grasp_grid
 
@@ -122,6 +123,7 @@ def sim_grid() -> list[Figure]:
             "sweeps": None,
             "jitter": JitterOptions(samples=3, position_m=0.005, angle_deg=5.0),
             "render": False,  # the trials alone, against the same steps of bare mj_step
+            "executor": JoblibExecutor(workers=1),  # one core, as the baseline
         }
     )
     hands = {name: load_hand(name, menagerie_root=config.map.menagerie_root) for name in cfg.hands}
