@@ -23,7 +23,7 @@ ingest:
 fit:
   layout: lab27
   reference_label: reference_flat
-  calibration: {frames: 60}
+  calibration: {frames: 90}
   executor: {kind: joblib, workers: 2}
 taxonomy:
   frames_per_movement: 20

@@ -374,7 +374,7 @@ def test_the_dip_pip_coupling_prior_holds_a_dip_whose_marker_is_hidden():
 
 
 def test_calibration_frames_may_miss_a_few_markers_but_never_a_rigid_one():
-    from graspflow.fit.calibration import select_calibration_frames
+    from graspflow.fit.frame_selection import select_calibration_frames
 
     layout, _ = load_layout("lab27")
     model = HandModel.create(layout)

@@ -18,7 +18,7 @@ from scipy.optimize import least_squares
 from scipy.sparse import coo_matrix
 
 from graspflow.fit.config import CalibrationSettings
-from graspflow.fit.ik import initial_posture, kabsch
+from graspflow.fit.ik import initial_posture
 from graspflow.hand import kinematics as kin
 from graspflow.hand.model import HandGeometry, HandModel
 
@@ -39,36 +39,6 @@ class Calibration:
         return HandModel(self.geometry, model.layout, self.offsets.copy(), self.sta.copy(), model.tree)
 
 
-def select_calibration_frames(
-    model: HandModel, positions: np.ndarray, count: int, rng: np.random.Generator, max_hidden: int = 0
-) -> np.ndarray:
-    """Frames with every rigid palm/forearm marker and all but at most ``max_hidden`` others seen,
-    spread over the range of motion by farthest-point sampling of the markers' positions in a
-    palm-fixed frame (so that moving the whole arm does not count). Fingertip markers hide most in
-    closed hands, so asking for every marker would leave the calibration few flexed postures; a
-    hidden marker counts at its mean position in the sampling (the calibration skips it)."""
-    seen = np.isfinite(positions).all(axis=2)
-    rigid = np.array(model.layout.rigid_root)
-    usable = np.flatnonzero(seen[:, rigid].all(axis=1) & ((~seen).sum(axis=1) <= max_hidden))
-    if len(usable) < count:
-        raise ValueError(
-            f"only {len(usable)} frames see enough markers (at most {max_hidden} hidden); calibration needs {count}"
-        )
-    candidates = usable[:: max(1, len(usable) // 20000)]
-    reference = positions[candidates[0], rigid]
-    local = np.empty((len(candidates), positions.shape[1], 3))
-    for k, f in enumerate(candidates):
-        rotation, translation = kabsch(positions[f, rigid], reference)
-        local[k] = positions[f] @ rotation.T + translation
-    local = np.where(np.isfinite(local), local, np.nanmean(local, axis=0)).reshape(len(candidates), -1)
-    chosen = [int(rng.integers(len(candidates)))]
-    distance = np.linalg.norm(local - local[chosen[0]], axis=1)
-    for _ in range(count - 1):
-        chosen.append(int(np.argmax(distance)))
-        distance = np.minimum(distance, np.linalg.norm(local - local[chosen[-1]], axis=1))
-    return np.sort(candidates[chosen])
-
-
 def calibrate(
     model: HandModel,
     positions: np.ndarray,
@@ -79,12 +49,14 @@ def calibrate(
     settings: CalibrationSettings,
     reference: np.ndarray | None = None,
     subject: str = "",
+    postures: np.ndarray | None = None,
 ) -> Calibration:
     """Calibrate ``model`` on ``positions[frames]`` (n_frames, n_points, 3); ``free`` joints per frame.
 
     ``reference`` frames show the zero posture (the flat hand of the protocol): their joint angles are
     held at zero within ``settings.reference_sd_deg``. They pin each joint's zero, which a single marker on a
-    segment cannot (its offset could rotate with a constant angle error).
+    segment cannot (its offset could rotate with a constant angle error). ``postures`` are the frames'
+    starting postures where the frame selection already solved them (else static IK here).
     """
     with_sta = settings.soft_tissue
     marker_sd = settings.marker_sd_mm / 1000.0
@@ -105,7 +77,10 @@ def calibrate(
     n_sta = int(sta_points.sum()) * 2
     n_free = len(free)
     # Starting postures: static IK per frame with the nominal model.
-    start = np.array([initial_posture(model, data[k], free, rest)[0] for k in range(n_frames)])
+    solved = 0 if postures is None else len(postures)
+    start = np.array(
+        [postures[k] if k < solved else initial_posture(model, data[k], free, rest)[0] for k in range(n_frames)]
+    )
     is_reference = np.r_[np.zeros(n_frames - len(reference), bool), np.ones(len(reference), bool)]
     held = np.array([i for i, j in enumerate(free) if j >= 6])  # positions in `free` of the hand's joints
     start[np.ix_(is_reference, free[held])] = 0.0

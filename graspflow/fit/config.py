@@ -14,7 +14,7 @@ from graspflow.config.types import StrictModel
 class CalibrationSettings(StrictModel):
     """Per-subject calibration by robust least squares, used by the calibration as they are."""
 
-    frames: int = Field(60, ge=5, description="calibration frames per subject, spread over the range of motion")
+    frames: int = Field(90, ge=5, description="calibration frames per subject")
     soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
     max_nfev: PositiveInt = 150
     offset_prior_mm: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
@@ -23,7 +23,13 @@ class CalibrationSettings(StrictModel):
     length_prior: PositiveFloat = Field(0.15, description="prior sd of bone lengths, fraction of nominal")
     marker_sd_mm: PositiveFloat = Field(1.0, description="marker noise the calibration's least squares assume")
     soft_tissue_prior_mm: PositiveFloat = Field(6.0, description="prior sd of the soft-tissue coefficients")
-    max_hidden_markers: int = Field(0, ge=0, description="calibration frames may miss this many non-rigid markers")
+    max_hidden_markers: int = Field(2, ge=0, description="calibration frames may miss this many non-rigid markers")
+    frame_selection: Literal["spread", "informative"] = Field(
+        "informative",
+        description="spread: farthest-point over the range of motion; informative: greedy D-optimal on the "
+        "calibration's unknowns from a spread pool of candidate_pool frames",
+    )
+    candidate_pool: int = Field(300, ge=5, description="frames the informative selection chooses from")
     reference_sd_deg: PositiveFloat = Field(1.5, description="how close to zero the reference frames' angles are")
 
 

@@ -14,8 +14,9 @@ import pandas as pd
 
 from graspflow.config.executors import map_jobs
 from graspflow.errors import ConfigError, InputError
-from graspflow.fit.calibration import Calibration, calibrate, select_calibration_frames
+from graspflow.fit.calibration import Calibration, calibrate
 from graspflow.fit.config import FitConfig
+from graspflow.fit.frame_selection import choose_frames
 from graspflow.fit.tracking import TrialFit, fit_trial
 from graspflow.hand.joints import GABICCINI26
 from graspflow.hand.model import HandModel, KinematicTree, PointLayout, human_tree
@@ -97,13 +98,10 @@ def fit_markers(
         is_reference = np.array([k in reference_trials for k in keyed])
         moving = np.flatnonzero(~is_reference)
         try:
-            frames = moving[
-                select_calibration_frames(
-                    base, positions[moving], config.calibration.frames, rng, config.calibration.max_hidden_markers
-                )
-            ]
+            chosen, postures = choose_frames(base, positions[moving], config.calibration, rng, free, rest)
         except ValueError as exc:
             raise InputError(f"subject {subject}: {exc}") from exc
+        frames = moving[chosen]
         reference = np.flatnonzero(is_reference)
         reference = reference[np.isfinite(positions[reference]).all(axis=(1, 2))][:: max(1, len(reference) // 10)][:10]
         calibration = calibrate(
@@ -115,6 +113,7 @@ def fit_markers(
             settings=config.calibration,
             reference=reference,
             subject=str(subject),
+            postures=postures,
         )
         calibrations[subject] = calibration
         model = calibration.apply(base)
