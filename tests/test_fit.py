@@ -186,7 +186,7 @@ def test_lab_fit_accuracy_and_outputs(lab_fits):
     assert len(angles) == 4 * 5760  # the reference trial is used for calibration, not fitted
     errors = angle_errors_deg(angles, lab_fits["truth"])
     # Measured: 3.9 deg over the 24 inner-hand joints on these 4 grasps and 30 calibration frames (the
-    # default lab, 2 x 2 x 57 grasps and 60 frames: 2.42 deg against the fit's bar of 2).
+    # default lab, 2 x 2 x 57 grasps and 90 frames: 1.76 deg against the fit's bar of 2).
     assert rmse_deg(errors) < 5.0
     residuals = fitted["residuals"].drop(columns=["subject", "session", "trial", "frame", "time_s"]).to_numpy()
     assert np.sqrt(np.nanmean(residuals**2)) < 0.0015  # <= 1.5 mm RMS

@@ -45,7 +45,7 @@ def test_projection_is_the_nearest_point_within_the_limits():
 
 def test_the_real_qualisys_fit_holds_for_other_calibration_draws(shared_data):
     """The DFKI hand (13 markers) with calibration frames drawn by three other seeds: every marker within
-    2 mm RMS (measured 0.99-1.45 mm). With each limit clamped on its own, a thumb that drifted to its IP
+    2 mm RMS (measured 1.09-1.83 mm). With each limit clamped on its own, a thumb that drifted to its IP
     limit while its tip was hidden stayed in that wrong posture: 1.9, 2.5 and 13.7 mm for these seeds."""
     layout, _ = load_layout("dfki_qualisys13")
     source = {

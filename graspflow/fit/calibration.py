@@ -2,7 +2,7 @@
 of the specific subject hand ... mainly bone lengths and position of the markers with respect to
 bones"), plus the soft-tissue coefficients of the markers near joints.
 
-One robust nonlinear least-squares problem over a set of frames spread over the range of motion:
+One robust nonlinear least-squares problem over a set of frames chosen for what they tell (frame_selection):
 unknowns are the subject's geometry, every marker's offset, the soft-tissue coefficients and each
 calibration frame's posture; residuals are marker misfits in units of the marker noise (soft-L1 loss,
 so occasional outliers do not bend the hand) plus weak priors that fix the gauge freedoms (a palm

@@ -9,6 +9,8 @@ with the frame's own posture marginalised out.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
 
 from graspflow.fit.config import CalibrationSettings
@@ -109,6 +111,11 @@ def frame_information(
     return rows / marker_sd
 
 
+def static_posture(model: HandModel, observed: np.ndarray, free: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """One frame's posture by static IK (palm pose by Kabsch, then every free joint)."""
+    return initial_posture(model, observed, free, rest)[0]
+
+
 def select_informative_frames(
     model: HandModel,
     positions: np.ndarray,
@@ -121,14 +128,17 @@ def select_informative_frames(
     scale: np.ndarray,
     marker_sd: float,
     max_hidden: int = 0,
+    solve_postures: Callable[[Sequence[tuple]], list] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``count`` frames chosen greedily, each the one that most raises log det of the information on the
     calibration's unknowns (prior information the identity, in prior-sd units), from a pool of ``pool``
-    frames spread over the range of motion; postures by static IK with ``model``. Returns the frames
-    (sorted) and their postures."""
+    frames spread over the range of motion; postures by static IK with ``model`` (:func:`static_posture`
+    on each ``(model, observed, free, rest)``, by ``solve_postures`` where given: a pool of workers).
+    Returns the frames (sorted) and their postures."""
     usable = len(usable_frames(model, positions, max_hidden))
     candidates = select_calibration_frames(model, positions, max(count, min(pool, usable)), rng, max_hidden)
-    postures = np.array([initial_posture(model, positions[f], free, rest)[0] for f in candidates])
+    jobs = [(model, positions[f], free, rest) for f in candidates]
+    postures = np.array(solve_postures(jobs) if solve_postures else [static_posture(*job) for job in jobs])
     rows = frame_information(model, positions[candidates], postures, free, scale, marker_sd)
     chosen = np.sort(greedy_d_optimal(rows, count))
     return candidates[chosen], postures[chosen]
@@ -170,9 +180,11 @@ def choose_frames(
     rng: np.random.Generator,
     free: np.ndarray,
     rest: np.ndarray,
+    solve_postures: Callable[[Sequence[tuple]], list] | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """The calibration frames by ``settings.frame_selection``, and their postures where the selection
-    solved them (None: the calibration solves them)."""
+    solved them (None: the calibration solves them); ``solve_postures`` as in
+    :func:`select_informative_frames`."""
     if settings.frame_selection == "spread":
         return select_calibration_frames(model, positions, settings.frames, rng, settings.max_hidden_markers), None
     return select_informative_frames(
@@ -186,4 +198,5 @@ def choose_frames(
         scale=prior_scale(model, settings),
         marker_sd=settings.marker_sd_mm / 1000.0,
         max_hidden=settings.max_hidden_markers,
+        solve_postures=solve_postures,
     )

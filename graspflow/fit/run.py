@@ -16,7 +16,7 @@ from graspflow.config.executors import map_jobs
 from graspflow.errors import ConfigError, InputError
 from graspflow.fit.calibration import Calibration, calibrate
 from graspflow.fit.config import FitConfig
-from graspflow.fit.frame_selection import choose_frames
+from graspflow.fit.frame_selection import choose_frames, static_posture
 from graspflow.fit.tracking import TrialFit, fit_trial
 from graspflow.hand.joints import GABICCINI26
 from graspflow.hand.model import HandModel, KinematicTree, PointLayout, human_tree
@@ -85,6 +85,10 @@ def fit_markers(
     trial_rows = trials.set_index(IDENTITY).sort_index()
     rng = np.random.default_rng(seed)
     calibrations: dict[str, Calibration] = {}
+
+    def solve_postures(jobs):  # the frame selection's static IK, on the fit's workers
+        return map_jobs(config.executor, static_posture, jobs)
+
     summary = []
     jobs, keys, fits = [], [], []
     for subject, subject_markers in markers.groupby("subject", sort=False):
@@ -98,7 +102,9 @@ def fit_markers(
         is_reference = np.array([k in reference_trials for k in keyed])
         moving = np.flatnonzero(~is_reference)
         try:
-            chosen, postures = choose_frames(base, positions[moving], config.calibration, rng, free, rest)
+            chosen, postures = choose_frames(
+                base, positions[moving], config.calibration, rng, free, rest, solve_postures=solve_postures
+            )
         except ValueError as exc:
             raise InputError(f"subject {subject}: {exc}") from exc
         frames = moving[chosen]
