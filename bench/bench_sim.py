@@ -109,9 +109,9 @@ def sim_trial() -> list[Figure]:
 @benchmark
 def sim_grid() -> list[Figure]:
     """Seed 002's Table I grid with three jittered approaches: 5 hands x 8 objects x 4 modes x 3 samples."""
+    from graspflow.config.executors import JoblibExecutor
     from graspflow.io.artifacts import read_table
     from graspflow.robot.hand import load_hand
-    from graspflow.config.executors import JoblibExecutor
     from graspflow.sim.config import JitterOptions
     from graspflow.sim.run import grasp_grid
 

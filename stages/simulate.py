@@ -67,6 +67,7 @@ def run(ctx: StageContext) -> StageResult:
         "rise_m": Column("m", "how far the object rose with the hand's 10 cm lift"),
         "success": Column("", "DexGraspBench's test: lifted, and the grip holds 10 m N in all six directions"),
         "sweep": Column("", "'' for the Table I grid, else the variable the trial sweeps (friction, mass_kg)"),
+        "grasp_type": Column("", "the object's grasp type that preshaped the trial (modes grasp_type, posture)"),
         "jitter": Column("", "the approach's jitter sample (seeded)"),
         "steps": Column("", "mj_step calls of the trial (up to the lifted state, then every pull's)"),
         "approach_turn_deg": Column("deg", "the approach's turn about its axis (0: thumb up)"),

@@ -302,6 +302,7 @@ def test_simulate_stage_grades_every_hand_object_and_mode(small_map_run):
     assert set(grasps[grasps.object == "lemon"].hand) == {"rbo3"}
     modes = {("policy", 2), ("enveloping", 0), ("posture", 0)}
     assert set(zip(grasps["mode"], grasps["k"], strict=True)) == modes
+    assert (grasps.grasp_type == np.where(grasps["mode"] == "posture", label, "")).all()
     assert grasps.grade.between(0, 4).all() and (grasps.grade[~grasps.lifted] == 0).all()
     lifted = grasps[grasps.lifted]
     assert (lifted.weakest_slip_n > 0).all() and (

@@ -55,6 +55,7 @@ class TrialJob:
     sweep: str = ""  # "" for the Table I grid, else the swept variable: friction or mass_kg
     grasped: ObjectSpec | None = None  # the object as grasped, when only the pulls see ``obj``'s values
     snapshot: bool = False  # draw the state after the lift and hold
+    grasp_type: str = ""  # the object's grasp type, in the modes that preshape by it
 
 
 SNAPSHOT = "_snapshot"  # a snapshot trial's image in its row, until grasp_grid takes it out
@@ -81,6 +82,7 @@ def trial_row(job: TrialJob, result: TrialResult, seconds: float) -> dict:
         "object": obj.name,
         "mode": job.mode,
         "k": job.k,
+        "grasp_type": job.grasp_type,
         "mu": obj.friction,
         "mass_kg": obj.mass,
         "sweep": job.sweep,
@@ -165,7 +167,9 @@ def _jobs_for(
                 # the same samples at every value of a sweep: each jittered grasp is compared with itself
                 rng = jitter_rng(seed, name, obj.name, mode, str(k), sweep, sample=sample)
                 *pose, shift, turn = jitter_approach(rotation, origin, obj, rng, jitter.position_m, jitter.angle_deg)
-            jobs.append(TrialJob(name, obj, mode, k, shape, *pose, sample, tuple(shift), turn, turns, sweep, grasped))
+            typed = cfg.grasp_types[obj.name] if mode in ("grasp_type", "posture") else ""
+            job = TrialJob(name, obj, mode, k, shape, *pose, sample, tuple(shift), turn, turns, sweep, grasped)
+            jobs.append(replace(job, grasp_type=typed))
     return jobs
 
 
