@@ -135,6 +135,7 @@ def select_informative_frames(
     frames spread over the range of motion; postures by static IK with ``model`` (:func:`static_posture`
     on each ``(model, observed, free, rest)``, by ``solve_postures`` where given: a pool of workers).
     Returns the frames (sorted) and their postures."""
+    # the pool is at most the usable frames (too few for ``count``: the spread selection says so)
     usable = len(usable_frames(model, positions, max_hidden))
     candidates = select_calibration_frames(model, positions, max(count, min(pool, usable)), rng, max_hidden)
     jobs = [(model, positions[f], free, rest) for f in candidates]

@@ -148,19 +148,21 @@ class SimulateConfig(StrictModel):
             raise ValueError(f"friction {friction} is outside (0, 2]")
         return friction
 
+    def _grasped_names(self) -> list[str]:
+        """The grid's objects by name: the shared ones, then each hand's own."""
+        return list(self.objects) + [o for extra in self.hand_objects.values() for o in extra]
+
     @model_validator(mode="after")
     def _typed_objects(self):
         if {"grasp_type", "posture"} & set(self.modes):
-            names = list(self.objects) + [o for extra in self.hand_objects.values() for o in extra]
-            untyped = [o for o in names if o not in self.grasp_types]
+            untyped = [o for o in self._grasped_names() if o not in self.grasp_types]
             if untyped:
                 raise ValueError(f"modes grasp_type and posture need simulate.grasp_types for {untyped[0]!r}")
         return self
 
     @model_validator(mode="after")
     def _approached_objects(self):
-        names = {*self.objects, *self.custom, *(o for extra in self.hand_objects.values() for o in extra)}
-        names |= set(self.sweeps.objects) if self.sweeps is not None else set()
+        names = {*self._grasped_names(), *self.custom, *(self.sweeps.objects if self.sweeps is not None else ())}
         stray = sorted(set(self.approach) - names)
         if stray:
             raise ValueError(f"simulate.approach: {stray[0]!r} is not an object of the run")
@@ -170,9 +172,12 @@ class SimulateConfig(StrictModel):
     def map_tables(self) -> list[str]:
         """The map tables the trials preshape from: robot_policies (mode policy, in the grid or the sweeps),
         robot_grasp_types (mode grasp_type), robot_postures (mode posture)."""
-        policy = "policy" in self.modes or (self.sweeps is not None and self.sweeps.mode == "policy")
-        wanted = {"robot_policies": policy, "robot_grasp_types": "grasp_type" in self.modes}
-        return [table for table, used in (wanted | {"robot_postures": "posture" in self.modes}).items() if used]
+        used = {
+            "robot_policies": "policy" in self.modes or (self.sweeps is not None and self.sweeps.mode == "policy"),
+            "robot_grasp_types": "grasp_type" in self.modes,
+            "robot_postures": "posture" in self.modes,
+        }
+        return [table for table, wanted in used.items() if wanted]
 
     def object_specs(self, hand: str | None = None):
         """The objects to grasp (with ``hand``, that hand's: the shared ones, then its own), checked
