@@ -23,8 +23,12 @@ $(STAMP): pyproject.toml requirements.lock
 
 install: $(STAMP)
 
+# Test files run on every core (a file's tests stay together, so its module fixtures are built once);
+# one BLAS thread per process, since busy-waiting BLAS threads of parallel processes slow each other.
+TEST_WORKERS ?= auto
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 \
+	  $(BIN)/python -m pytest -q -m "not slow" -n $(TEST_WORKERS) --dist loadfile
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.optimize import lsq_linear
 
 from graspflow.fit.config import FitConfig
@@ -43,10 +44,13 @@ def test_projection_is_the_nearest_point_within_the_limits():
     assert (project_to_limits(inside, np.eye(3), np.full(3, -1.0), np.ones(3)) == inside).all()
 
 
-def test_the_real_qualisys_fit_holds_for_other_calibration_draws(shared_data):
-    """The DFKI hand (13 markers) with calibration frames drawn by three other seeds: every marker within
-    2 mm RMS (measured 1.09-1.83 mm). With each limit clamped on its own, a thumb that drifted to its IP
-    limit while its tip was hidden stayed in that wrong posture: 1.9, 2.5 and 13.7 mm for these seeds."""
+# Seed 3 is the draw that clamping each limit on its own failed worst; the other two run with `make test-slow`.
+@pytest.mark.parametrize("seed", [pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow), 3])
+def test_the_real_qualisys_fit_holds_for_other_calibration_draws(shared_data, seed):
+    """The DFKI hand (13 markers) with calibration frames drawn by other seeds than the stage test's: every
+    marker within 2 mm RMS (measured 1.09-1.83 mm). With each limit clamped on its own, a thumb that drifted
+    to its IP limit while its tip was hidden stayed in that wrong posture: 1.9, 2.5 and 13.7 mm for seeds
+    1, 2 and 3."""
     layout, _ = load_layout("dfki_qualisys13")
     source = {
         "kind": "qualisys_tsv",
@@ -63,7 +67,6 @@ def test_the_real_qualisys_fit_holds_for_other_calibration_draws(shared_data):
             "executor": {"kind": "joblib", "workers": 1},
         }
     )
-    for seed in (1, 2, 3):
-        residuals = fit_markers(tables["markers"], tables["trials"], config, seed).tables["residuals"].frame
-        worst = max(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) for m in layout.points) * 1000
-        assert worst < 2.0, f"seed {seed}: worst marker {worst:.2f} mm RMS"
+    residuals = fit_markers(tables["markers"], tables["trials"], config, seed).tables["residuals"].frame
+    worst = max(np.sqrt(np.nanmean(residuals[m].to_numpy(float) ** 2)) for m in layout.points) * 1000
+    assert worst < 2.0, f"seed {seed}: worst marker {worst:.2f} mm RMS"

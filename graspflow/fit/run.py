@@ -68,6 +68,17 @@ def _fit_one(model: HandModel, positions: np.ndarray, rate: float, free, q_locke
     return fit_trial(model, positions, rate, free, q_locked, settings)
 
 
+def _calibrate(base, data, n_frames, free, rest, settings, subject, postures, used) -> Calibration:
+    """One subject's calibration on ``data`` (its first ``n_frames`` moving frames, then its reference
+    frames); ``used`` maps them back to the subject's frame indices."""
+    frames, reference = np.arange(n_frames), np.arange(n_frames, len(data))
+    calibration = calibrate(
+        base, data, frames, free, rest, settings=settings, reference=reference, subject=subject, postures=postures
+    )
+    calibration.frames = used[calibration.frames]
+    return calibration
+
+
 def fit_markers(
     markers: pd.DataFrame,
     trials: pd.DataFrame,
@@ -84,22 +95,23 @@ def fit_markers(
     settings = config.filter
     trial_rows = trials.set_index(IDENTITY).sort_index()
     rng = np.random.default_rng(seed)
-    calibrations: dict[str, Calibration] = {}
 
     def solve_postures(jobs):  # the frame selection's static IK, on the fit's workers
         return map_jobs(config.executor, static_posture, jobs)
 
-    summary = []
-    jobs, keys, fits = [], [], []
+    # Each subject's calibration frames, in turn (the selections draw from one generator; their static IK
+    # runs on the workers), then the subjects' calibrations, one per worker.
+    subjects, calibration_jobs, reference_trials, counts = [], [], {}, {}
     for subject, subject_markers in markers.groupby("subject", sort=False):
         base = HandModel.create(layout)
         positions = _positions(subject_markers, list(layout.points))
         labels = trial_rows.loc[subject, "label"] if "label" in trial_rows else None
-        reference_trials = set()
+        subjects.append(subject)
+        reference_trials[subject] = set()
         if config.reference_label is not None and labels is not None:
-            reference_trials = {k for k, v in labels.items() if v == config.reference_label}
+            reference_trials[subject] = {k for k, v in labels.items() if v == config.reference_label}
         keyed = subject_markers[["session", "trial"]].apply(tuple, axis=1).to_numpy()
-        is_reference = np.array([k in reference_trials for k in keyed])
+        is_reference = np.array([k in reference_trials[subject] for k in keyed])
         moving = np.flatnonzero(~is_reference)
         try:
             chosen, postures = choose_frames(
@@ -110,25 +122,25 @@ def fit_markers(
         frames = moving[chosen]
         reference = np.flatnonzero(is_reference)
         reference = reference[np.isfinite(positions[reference]).all(axis=(1, 2))][:: max(1, len(reference) // 10)][:10]
-        calibration = calibrate(
-            base,
-            positions,
-            frames,
-            free,
-            rest,
-            settings=config.calibration,
-            reference=reference,
-            subject=str(subject),
-            postures=postures,
+        counts[subject] = len(frames), len(reference)
+        used = np.r_[frames, reference]  # a worker gets these frames only, not the subject's whole recording
+        calibration_jobs.append(
+            (base, positions[used], len(frames), free, rest, config.calibration, str(subject), postures, used)
         )
-        calibrations[subject] = calibration
-        model = calibration.apply(base)
+    calibrations = dict(zip(subjects, map_jobs(config.executor, _calibrate, calibration_jobs), strict=True))
+
+    summary = []
+    jobs, keys, fits = [], [], []
+    for subject, subject_markers in markers.groupby("subject", sort=False):
+        calibration = calibrations[subject]
+        model = calibration.apply(HandModel.create(layout))
+        positions = _positions(subject_markers, list(layout.points))
         summary.append(
-            f"{subject}: calibrated on {len(frames)} frames + {len(reference)} reference frames, "
+            f"{subject}: calibrated on {counts[subject][0]} frames + {counts[subject][1]} reference frames, "
             f"marker residual {calibration.residual_rms_m * 1000:.2f} mm RMS"
         )
         for (session, trial), rows in subject_markers.groupby(["session", "trial"], sort=False):
-            if (session, trial) in reference_trials:
+            if (session, trial) in reference_trials[subject]:
                 continue
             if config.max_trials is not None and sum(k[0] == subject for k in keys) >= config.max_trials:
                 break
