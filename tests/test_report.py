@@ -208,7 +208,7 @@ def test_every_section_figure_and_number_traces_back_to_the_artifacts(report_run
         assert words in html and words in summary
     # every stage of the run, with its wall time, in the command's output and the environment block
     for stage in ("ingest", "fit", "decompose", "taxonomy", "map", "simulate", "report"):
-        assert re.search(rf"^{stage}: ran \(.*\) in [0-9.]+ s", output, re.M), stage
+        assert re.search(rf"^{stage}: ran \(.*\) in ([0-9]+ min )?[0-9.]+ s", output, re.M), stage
     # figures: the stages' own PNGs, decodable, byte for byte the committed ones
     assert len(page.images) >= 12
     for image in page.images:
