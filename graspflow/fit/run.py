@@ -129,11 +129,12 @@ def fit_markers(
         )
     calibrations = dict(zip(subjects, map_jobs(config.executor, _calibrate, calibration_jobs), strict=True))
 
-    summary = []
+    summary, models = [], {}
     jobs, keys, fits = [], [], []
     for subject, subject_markers in markers.groupby("subject", sort=False):
         calibration = calibrations[subject]
-        model = calibration.apply(HandModel.create(layout))
+        model = models[subject] = calibration.apply(HandModel.create(layout))
+        # Built again rather than kept from the selection: one subject's marker array at a time.
         positions = _positions(subject_markers, list(layout.points))
         summary.append(
             f"{subject}: calibrated on {counts[subject][0]} frames + {counts[subject][1]} reference frames, "
@@ -154,7 +155,6 @@ def fit_markers(
         jobs = []
     if not fits:
         raise InputError("no trials to fit (all are reference trials?)")
-    models = {subject: cal.apply(HandModel.create(layout)) for subject, cal in calibrations.items()}
     return FitResult(_tables(tree, layout, keys, fits, calibrations), summary + _fit_summary(fits), models)
 
 
