@@ -48,7 +48,7 @@ def test_projection_is_the_nearest_point_within_the_limits():
 @pytest.mark.parametrize("seed", [pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow), 3])
 def test_the_real_qualisys_fit_holds_for_other_calibration_draws(shared_data, seed):
     """The DFKI hand (13 markers) with calibration frames drawn by other seeds than the stage test's: every
-    marker within 2 mm RMS (measured 1.09-1.83 mm). With each limit clamped on its own, a thumb that drifted
+    marker within 2 mm RMS (measured 1.11-1.19 mm). With each limit clamped on its own, a thumb that drifted
     to its IP limit while its tip was hidden stayed in that wrong posture: 1.9, 2.5 and 13.7 mm for seeds
     1, 2 and 3."""
     layout, _ = load_layout("dfki_qualisys13")

@@ -36,13 +36,13 @@ def session_errors(tmp_path_factory):
 
 
 def test_soft_tissue_compensation_lowers_the_error_by_a_third(session_errors):
-    # Measured on this recording session: 2.07 deg with soft-tissue compensation, 5.83 deg without. On the
-    # whole default lab (make bench, fit_lab_rmse_deg): 1.76 deg with the smoother and compensation.
+    # Measured on this recording session: 2.22 deg with soft-tissue compensation, 6.45 deg without. On the
+    # whole default lab (make bench, fit_lab_rmse_deg): 1.82 deg with the smoother and compensation.
     assert session_errors["default"] < 0.7 * session_errors["no_soft_tissue"]
     assert session_errors["default"] < 2.3
 
 
 def test_the_smoother_lowers_the_error(session_errors):
     # The forward filter lags fast closing movements; the smoother uses the frames after each one too.
-    # Measured on this recording session: 2.07 deg smoothed, 2.17 filtered.
+    # Measured on this recording session: 2.22 deg smoothed, 2.30 filtered.
     assert session_errors["default"] < 0.99 * session_errors["filter_only"]

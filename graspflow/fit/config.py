@@ -16,7 +16,7 @@ class CalibrationSettings(StrictModel):
 
     frames: int = Field(90, ge=5, description="calibration frames per subject")
     soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
-    max_nfev: PositiveInt = 150
+    max_nfev: PositiveInt = Field(150, description="evaluations of the misfits per solve, at most")
     offset_prior_mm: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
         (5.0, 1.5, 1.5), description="prior sd of marker offsets along / across / above the bone"
     )
