@@ -442,7 +442,7 @@ def test_a_lifted_grasp_pulled_by_rollout_grades_as_when_stepped(menagerie_root)
 def test_a_larger_forcerange_never_weakens_the_same_grasp(menagerie_root):
     """The Allegro's cuboid grasp with every servo limited to 0.2 N m, which the squeeze saturates; its
     pulls with the limits raised 1.5, 2 and 4 times: the weakest slip force never falls by more than 5 %
-    (measured 9.0, 12.2, 14.4, 16.0 N), and it rises once the limit is doubled."""
+    (measured 8.4, 11.0, 13.6, 14.8 N), and it rises once the limit is doubled."""
     allegro = load_hand("allegro", menagerie_root=menagerie_root)
     rotation, origin = side_approach(allegro, CUBOID)
     weakest = []

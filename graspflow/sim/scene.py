@@ -125,9 +125,13 @@ def build_scene(
     if hand is not None:
         target = spec.worldbody.add_body(name="hand_target", pos=list(position), quat=list(_quat(rotation)))
         target.mocap = True
+        target.ipos, target.iquat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]  # massless; as the base's, below
         base = spec.worldbody.add_body(name="hand_base", pos=list(position), quat=list(_quat(rotation)))
         base.add_freejoint()
         base.mass, base.inertia, base.explicitinertial = 0.5, [1e-3, 1e-3, 1e-3], True
+        # At the body's origin: left unset, the compiler would put the inertial frame at the body's
+        # pose again (its offset from the world), a lever arm that changes with the approach.
+        base.ipos, base.iquat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]
         child = hand.mj_spec.copy()
         apply_settings(child, settings)  # the scene's solver options, not the hand file's
         spec.attach(child, prefix=HAND_PREFIX, frame=base.add_frame())
