@@ -5,8 +5,11 @@ from __future__ import annotations
 import time
 
 import mujoco
+import numpy as np
 
 from bench.harness import Figure, benchmark, default_config, default_run, figure
+
+REPEATS = 7  # alternating runs of the trial and of its bare replay
 
 
 class _StepRecorder:
@@ -76,18 +79,23 @@ def sim_trial() -> list[Figure]:
     config = default_config()
     hand = load_hand("allegro", menagerie_root=config.map.menagerie_root)
     cuboid = CATALOGUE["cuboid"]
-    scene = build_scene(hand, cuboid, *side_approach(hand, cuboid))
-    settings = TrialSettings()
-    begin = time.perf_counter()
-    result = run_trial(scene, hand, hand.rest, settings)
-    wall = time.perf_counter() - begin
-    simulated_steps = result.steps
-    simulated = simulated_steps * scene.model.opt.timestep
     # baseline: the trial's own steps replayed by a bare mj_step loop (the same states, controls, mocap
-    # poses and pull forces), recorded in a second run of the same trial
+    # poses and pull forces), recorded in another run of the same trial
     model, recorder = _recorded_trial(hand, cuboid, 0.015)
     replayed = sum(len(steps) for _, steps in recorder.segments.values())
-    bare = _replay(model, recorder) * simulated_steps / replayed
+    # A trial takes about half a second here: trial and replay alternate, and each time is the median of
+    # REPEATS, so that a busy moment of a shared machine does not decide the figure.
+    walls, replays = [], []
+    for _ in range(REPEATS):
+        scene = build_scene(hand, cuboid, *side_approach(hand, cuboid))
+        begin = time.perf_counter()
+        result = run_trial(scene, hand, hand.rest, TrialSettings())
+        walls.append(time.perf_counter() - begin)
+        replays.append(_replay(model, recorder))
+    wall = float(np.median(walls))
+    simulated_steps = result.steps
+    simulated = simulated_steps * scene.model.opt.timestep
+    bare = float(np.median(replays)) * simulated_steps / replayed
     return [
         figure(
             "sim_allegro_realtime_factor",
@@ -99,7 +107,7 @@ def sim_trial() -> list[Figure]:
             notes=(
                 f"one trial: Allegro, cuboid (mu {cuboid.friction}), enveloping from the open hand, lift, six pulls; "
                 f"{simulated_steps} steps ({replayed} replayed), grade {result.grade}, "
-                f"weakest slip {result.weakest_n:.1f} N; one core"
+                f"weakest slip {result.weakest_n:.1f} N; one core; medians of {REPEATS} alternating runs"
             ),
             bar=15.0,
         )
