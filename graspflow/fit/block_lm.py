@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import cho_factor, cho_solve
 
 
 @dataclass
@@ -171,27 +172,16 @@ def _damped_step(u, v, coupling, grad_shared, grad_block, held, damping):
     v = v * (keep[:, :, None] & keep[:, None, :])
     v[:, index, index] = np.where(held, 1.0, v[:, index, index])
     try:
-        factor = np.linalg.cholesky(v)
-        # V^-1 W' and V^-1 g per frame, through the Cholesky factors.
+        factors = np.linalg.cholesky(v)  # every frame's at once; raises if one is not positive definite
+        # V^-1 W' and V^-1 g per frame, from its Cholesky factor.
         rhs = np.concatenate([coupling.transpose(0, 2, 1), grad_block[:, :, None]], axis=2)
-        solved = _cho_solve(factor, rhs)
+        solved = np.stack([cho_solve((f, True), r, check_finite=False) for f, r in zip(factors, rhs, strict=True)])
         v_inv_coupling, v_inv_grad = solved[:, :, :-1], solved[:, :, -1]
         stacked = coupling.transpose(1, 0, 2).reshape(len(u), -1)  # [W_1 ... W_F]
         schur = u - stacked @ v_inv_coupling.reshape(-1, len(u))
         reduced = -grad_shared + stacked @ v_inv_grad.ravel()
-        d_shared = _cho_solve(np.linalg.cholesky(schur)[None], reduced[None, :, None])[0, :, 0]
+        d_shared = cho_solve(cho_factor(schur, lower=True, check_finite=False), reduced, check_finite=False)
     except np.linalg.LinAlgError:
         return None
     d_block = -v_inv_grad - v_inv_coupling @ d_shared
     return d_shared, np.where(held, 0.0, d_block)
-
-
-def _cho_solve(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve (L L') x = rhs for stacks of lower Cholesky factors L (F, n, n) and rhs (F, n, k)."""
-    from scipy.linalg import solve_triangular
-
-    out = np.empty_like(rhs)
-    for f in range(len(factor)):
-        y = solve_triangular(factor[f], rhs[f], lower=True, check_finite=False)
-        out[f] = solve_triangular(factor[f], y, lower=True, trans="T", check_finite=False)
-    return out
