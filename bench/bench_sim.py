@@ -20,14 +20,14 @@ class _StepRecorder:
         self.step = mujoco.mj_step
         self.segments: dict[int, tuple[mujoco.MjData, list]] = {}
 
-    def __call__(self, model, data):
+    def __call__(self, model, data, nstep=1):
         if id(data) not in self.segments:
             start = mujoco.MjData(model)
             mujoco.mj_copyData(start, model, data)
             self.segments[id(data)] = (start, [])
         inputs = (data.ctrl.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), data.xfrc_applied.copy())
-        self.segments[id(data)][1].append(inputs)
-        self.step(model, data)
+        self.segments[id(data)][1].extend([inputs] * nstep)
+        self.step(model, data, nstep)
 
 
 def _replay(model, recorder: _StepRecorder) -> float:

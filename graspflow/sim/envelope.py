@@ -74,8 +74,7 @@ def envelope(
         target = np.where(limited, np.clip(target, low, high), target)
         moving &= ~at_limit
         data.ctrl[actuators] = target
-        for _ in range(steps_per_command):
-            mujoco.mj_step(model, data)
+        mujoco.mj_step(model, data, steps_per_command)
         history.append(data.actuator_length[actuators] / length_per_rad)
         if len(history) > settings.horizon_commands:
             moved = np.abs(history[-1] - history[-1 - settings.horizon_commands])

@@ -13,6 +13,7 @@ maximum for both.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -76,20 +77,33 @@ class _Judge:
     def force(self, step: int) -> float:
         return min(self.settings.max_force_n, self.settings.rate_n_per_s * step * self.dt)
 
+    def forces(self, unit: np.ndarray) -> np.ndarray:
+        """(steps, 3): row k - 1 is the force of step k along ``unit`` (:meth:`force`, for every step)."""
+        magnitudes = np.minimum(
+            self.settings.max_force_n, self.settings.rate_n_per_s * np.arange(1, self.steps + 1) * self.dt
+        )
+        return magnitudes[:, None] * unit
+
     def looks_at(self, step: int) -> bool:
         return step % self.every == 0 or step == self.steps
+
+    def next_look(self, step: int) -> int:
+        """The first step after ``step`` at which the judge looks."""
+        return min((step // self.every + 1) * self.every, self.steps)
 
     def look(self, step: int, position: np.ndarray, rotation: np.ndarray) -> PullResult | None:
         """The result if the test ends at this look, else None."""
         settings = self.settings
-        speed = float(np.linalg.norm(position - self.previous)) / (self.every * self.dt)
+        moved = position - self.previous
+        speed = math.sqrt(moved @ moved) / (self.every * self.dt)
         self.previous = position
         if speed > settings.slip_speed_m_s and not self.sliding:  # it began to slide within this interval
             self.onset = self.force(max(0, step - self.every))
         self.sliding = speed > settings.slip_speed_m_s
-        self.shift = float(np.linalg.norm(position - self.start_position))
-        cosine = (np.trace(self.start_rotation.T @ rotation) - 1.0) / 2.0
-        self.turn = float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
+        shifted = position - self.start_position
+        self.shift = math.sqrt(shifted @ shifted)
+        cosine = (float(np.vdot(self.start_rotation, rotation)) - 1.0) / 2.0  # trace(R0^T R) = 1 + 2 cos(turn)
+        self.turn = math.degrees(math.acos(min(1.0, max(-1.0, cosine))))
         if self.shift > settings.max_shift_m or self.turn > settings.max_turn_deg:
             return PullResult(self.direction, self.force(step), self.onset, True, self.shift, self.turn, step)
         return None
@@ -108,17 +122,21 @@ def pull(
     settings: PullSettings = PullSettings(),
 ) -> PullResult:
     """Ramp a force (world ``direction``) on ``body`` from the current state, which ``data`` keeps."""
-    unit = np.asarray(DIRECTIONS[direction])
     judge = _Judge(direction, _relative_pose(data, body, reference), settings, model.opt.timestep)
-    for step in range(1, judge.steps + 1):
-        data.xfrc_applied[body, :3] = judge.force(step) * unit
-        mujoco.mj_step(model, data)
-        if judge.looks_at(step):
-            result = judge.look(step, *_relative_pose(data, body, reference))
-            if result is not None:
-                data.xfrc_applied[body, :3] = 0.0
-                return result
-    data.xfrc_applied[body, :3] = 0.0
+    forces = judge.forces(np.asarray(DIRECTIONS[direction]))
+    applied = data.xfrc_applied[body, :3]  # a view of data's buffer
+    step = 0
+    while step < judge.steps:
+        look = judge.next_look(step)
+        while step < look:
+            applied[:] = forces[step]  # the force of step + 1
+            mujoco.mj_step(model, data)
+            step += 1
+        result = judge.look(step, *_relative_pose(data, body, reference))
+        if result is not None:
+            applied[:] = 0.0
+            return result
+    applied[:] = 0.0
     return judge.held()
 
 
@@ -174,8 +192,8 @@ def rolled_out_pulls(
         names = list(active)
         control = np.tile(held, (len(names), len(span), 1))
         for row, direction in enumerate(names):
-            ramp = np.array([judges[direction].force(k) for k in span])
-            control[row, :, force_at : force_at + 3] = ramp[:, None] * np.asarray(DIRECTIONS[direction])
+            ramp = judges[direction].forces(np.asarray(DIRECTIONS[direction]))
+            control[row, :, force_at : force_at + 3] = ramp[span[0] - 1 : span[-1]]
         initial = np.stack([active[d] for d in names])
         states, _ = rollout.rollout(
             model, workers, initial, control, control_spec=_CONTROLS, initial_warmstart=warmstart

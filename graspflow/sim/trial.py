@@ -68,6 +68,20 @@ def _steps(model: mujoco.MjModel, seconds: float) -> int:
     return max(1, round(seconds / model.opt.timestep))
 
 
+def _ramp(start: np.ndarray, end: np.ndarray, steps: int) -> np.ndarray:
+    """(steps, n): from ``start`` to ``end`` in equal parts, ``start`` itself left out."""
+    return start + (end - start) * np.arange(1, steps + 1)[:, None] / steps
+
+
+def _step_through(
+    model: mujoco.MjModel, data: mujoco.MjData, inputs: np.ndarray, rows: np.ndarray, columns=slice(None)
+) -> None:
+    """One mj_step per row of ``rows``, each after writing it into ``inputs[columns]`` (a view of ``data``)."""
+    for row in rows:
+        inputs[columns] = row
+        mujoco.mj_step(model, data)
+
+
 def hand_contacts(scene: Scene, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The contacts on the object of anything but the world (the table): points, normals into the object
     and overlap depths (>= 0 when penetrating)."""
@@ -194,19 +208,14 @@ def run_trial(
     mujoco.mj_forward(model, data)
     start_z = float(data.xpos[scene.object_body][2])
     if hand is not None and preshape is not None:
-        closed = hand.ctrl(preshape)
-        n = _steps(model, settings.preshape_s)
-        for k in range(1, n + 1):
-            data.ctrl[scene.hand_actuators] = open_ctrl + (closed - open_ctrl) * k / n
-            mujoco.mj_step(model, data)
+        controls = _ramp(open_ctrl, hand.ctrl(preshape), _steps(model, settings.preshape_s))
+        _step_through(model, data, data.ctrl, controls, scene.hand_actuators)
     if hand is not None:
         back = data.mocap_pos[scene.target].copy()
-        n = _steps(model, settings.approach_s)
-        for k in range(1, n + 1):
-            data.mocap_pos[scene.target] = back + (grasp_position - back) * k / n
-            mujoco.mj_step(model, data)
-    for _ in range(_steps(model, settings.settle_s)):
-        mujoco.mj_step(model, data)
+        _step_through(
+            model, data, data.mocap_pos[scene.target], _ramp(back, grasp_position, _steps(model, settings.approach_s))
+        )
+    mujoco.mj_step(model, data, _steps(model, settings.settle_s))
     enveloping = None
     if hand is not None and settings.envelope is not None and hand.spec.envelope:
         names = list(hand.spec.envelope)
@@ -216,13 +225,9 @@ def run_trial(
     mu = float(model.geom_friction[model.body_geomadr[scene.object_body], 0])
     quality = contact_quality(scene, data, mu) if hand is not None else 0.0
     if hand is not None:
-        base = data.mocap_pos[scene.target].copy()
-        n = _steps(model, settings.lift_s)
-        for k in range(1, n + 1):
-            data.mocap_pos[scene.target] = base + np.array([0.0, 0.0, settings.lift_m * k / n])
-            mujoco.mj_step(model, data)
-    for _ in range(_steps(model, settings.hold_s)):
-        mujoco.mj_step(model, data)
+        path = _ramp(np.zeros(3), np.array([0.0, 0.0, settings.lift_m]), _steps(model, settings.lift_s))
+        _step_through(model, data, data.mocap_pos[scene.target], data.mocap_pos[scene.target] + path)
+    mujoco.mj_step(model, data, _steps(model, settings.hold_s))
     if after_hold is not None:
         after_hold(model, data)
     rise = float(data.xpos[scene.object_body][2]) - start_z
