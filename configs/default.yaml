@@ -49,7 +49,7 @@ simulate:
   hand_objects: {rbo3: [banana, wooden_block, lemon]}   # seed 001 Fig. 7
   # the Allegro's and the iCub's k = 2 cuboid grasp at four frictions, three jittered approaches each
   sweeps: {hands: [allegro, icub], objects: [cuboid], friction: [0.3, 0.6, 0.9, 1.2]}
-  executor: {kind: joblib, workers: 2}   # trials are independent: both cores (1.9x over one here)
+  executor: {kind: joblib, workers: 2}   # trials are independent: both cores (1.6x over one here)
 report:
   # the real recordings' run (make reproduce-paper runs configs/real_recordings.yaml first when ../shared is there)
   real_recordings: ../runs/real_recordings

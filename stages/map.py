@@ -165,7 +165,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="map",
-    code_version="8",
+    code_version="9",
     section=MapConfig,
     reads=reads,
     writes=Outputs(tables=MAP_TABLES, files=(RENDERED,)),
