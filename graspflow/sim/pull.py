@@ -72,24 +72,23 @@ class _Judge:
         self.previous = self.start_position
         self.every = max(1, settings.check_every)
         self.steps = int(np.ceil(settings.max_force_n / settings.rate_n_per_s / dt))
+        # the force applied during each step, by step number (0: before the first)
+        self.ramp = np.minimum(settings.max_force_n, settings.rate_n_per_s * np.arange(self.steps + 1) * dt)
         self.shift, self.turn, self.onset, self.sliding = 0.0, 0.0, 0.0, False
 
     def force(self, step: int) -> float:
-        return min(self.settings.max_force_n, self.settings.rate_n_per_s * step * self.dt)
+        return float(self.ramp[step])
 
     def forces(self, unit: np.ndarray) -> np.ndarray:
-        """(steps, 3): row k - 1 is the force of step k along ``unit`` (:meth:`force`, for every step)."""
-        magnitudes = np.minimum(
-            self.settings.max_force_n, self.settings.rate_n_per_s * np.arange(1, self.steps + 1) * self.dt
-        )
-        return magnitudes[:, None] * unit
-
-    def looks_at(self, step: int) -> bool:
-        return step % self.every == 0 or step == self.steps
+        """(steps, 3): row k - 1 is the force of step k along ``unit``."""
+        return self.ramp[1:, None] * unit
 
     def next_look(self, step: int) -> int:
-        """The first step after ``step`` at which the judge looks."""
+        """The first step after ``step`` at which the judge looks: every ``every`` steps, and the last."""
         return min((step // self.every + 1) * self.every, self.steps)
+
+    def looks_at(self, step: int) -> bool:
+        return self.next_look(step - 1) == step
 
     def look(self, step: int, position: np.ndarray, rotation: np.ndarray) -> PullResult | None:
         """The result if the test ends at this look, else None."""
@@ -113,6 +112,16 @@ class _Judge:
         return PullResult(self.direction, top, top, False, self.shift, self.turn, self.steps)
 
 
+def step_through(
+    model: mujoco.MjModel, data: mujoco.MjData, inputs: np.ndarray, rows: np.ndarray, columns=slice(None)
+) -> None:
+    """One mj_step per row of ``rows``, each after writing it into ``inputs[columns]`` (a view of ``data``):
+    inputs that change every step, precomputed, so that Python adds little to each."""
+    for row in rows:
+        inputs[columns] = row
+        mujoco.mj_step(model, data)
+
+
 def pull(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -128,10 +137,8 @@ def pull(
     step = 0
     while step < judge.steps:
         look = judge.next_look(step)
-        while step < look:
-            applied[:] = forces[step]  # the force of step + 1
-            mujoco.mj_step(model, data)
-            step += 1
+        step_through(model, data, applied, forces[step:look])
+        step = look
         result = judge.look(step, *_relative_pose(data, body, reference))
         if result is not None:
             applied[:] = 0.0
@@ -185,6 +192,7 @@ def rolled_out_pulls(
     frame = None if reference is None else qpos + model.jnt_qposadr[model.body_jntadr[reference]]
     workers = [mujoco.MjData(model) for _ in range(max(1, threads))]
     active = {d: state for d in directions}
+    ramps = {d: judges[d].forces(np.asarray(DIRECTIONS[d])) for d in directions}
     warmstart = data.qacc_warmstart[None].copy()
     results: dict[str, PullResult] = {}
     for first in range(1, steps + 1, chunk_steps):
@@ -192,8 +200,7 @@ def rolled_out_pulls(
         names = list(active)
         control = np.tile(held, (len(names), len(span), 1))
         for row, direction in enumerate(names):
-            ramp = judges[direction].forces(np.asarray(DIRECTIONS[direction]))
-            control[row, :, force_at : force_at + 3] = ramp[span[0] - 1 : span[-1]]
+            control[row, :, force_at : force_at + 3] = ramps[direction][span[0] - 1 : span[-1]]
         initial = np.stack([active[d] for d in names])
         states, _ = rollout.rollout(
             model, workers, initial, control, control_spec=_CONTROLS, initial_warmstart=warmstart

@@ -11,7 +11,7 @@ import numpy as np
 from graspflow.robot.hand import RobotHand
 from graspflow.sim.envelope import EnvelopeResult, EnvelopeSettings, envelope
 from graspflow.sim.grade import grade
-from graspflow.sim.pull import DIRECTIONS, PullResult, PullSettings, pull, rolled_out_pulls
+from graspflow.sim.pull import DIRECTIONS, PullResult, PullSettings, pull, rolled_out_pulls, step_through
 from graspflow.sim.quality import q1
 from graspflow.sim.scene import Scene, deepest_overlap
 
@@ -71,15 +71,6 @@ def _steps(model: mujoco.MjModel, seconds: float) -> int:
 def _ramp(start: np.ndarray, end: np.ndarray, steps: int) -> np.ndarray:
     """(steps, n): from ``start`` to ``end`` in equal parts, ``start`` itself left out."""
     return start + (end - start) * np.arange(1, steps + 1)[:, None] / steps
-
-
-def _step_through(
-    model: mujoco.MjModel, data: mujoco.MjData, inputs: np.ndarray, rows: np.ndarray, columns=slice(None)
-) -> None:
-    """One mj_step per row of ``rows``, each after writing it into ``inputs[columns]`` (a view of ``data``)."""
-    for row in rows:
-        inputs[columns] = row
-        mujoco.mj_step(model, data)
 
 
 def hand_contacts(scene: Scene, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -209,10 +200,10 @@ def run_trial(
     start_z = float(data.xpos[scene.object_body][2])
     if hand is not None and preshape is not None:
         controls = _ramp(open_ctrl, hand.ctrl(preshape), _steps(model, settings.preshape_s))
-        _step_through(model, data, data.ctrl, controls, scene.hand_actuators)
+        step_through(model, data, data.ctrl, controls, scene.hand_actuators)
     if hand is not None:
         back = data.mocap_pos[scene.target].copy()
-        _step_through(
+        step_through(
             model, data, data.mocap_pos[scene.target], _ramp(back, grasp_position, _steps(model, settings.approach_s))
         )
     mujoco.mj_step(model, data, _steps(model, settings.settle_s))
@@ -226,7 +217,7 @@ def run_trial(
     quality = contact_quality(scene, data, mu) if hand is not None else 0.0
     if hand is not None:
         path = _ramp(np.zeros(3), np.array([0.0, 0.0, settings.lift_m]), _steps(model, settings.lift_s))
-        _step_through(model, data, data.mocap_pos[scene.target], data.mocap_pos[scene.target] + path)
+        step_through(model, data, data.mocap_pos[scene.target], data.mocap_pos[scene.target] + path)
     mujoco.mj_step(model, data, _steps(model, settings.hold_s))
     if after_hold is not None:
         after_hold(model, data)
