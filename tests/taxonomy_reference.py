@@ -10,13 +10,18 @@ from graspflow.taxonomy.subspaces import Eigenspace, Thresholds
 
 
 def best_candidates(space: Eigenspace, delta: np.ndarray, limits: Thresholds) -> np.ndarray:
-    """The at most ``scope`` (= current size) non-members with the smallest delta, all under delta_th."""
+    """The at most ``scope`` (= current size) non-members with the smallest delta, all under delta_th;
+    of those tied (within limits.tie) at the last place, the lowest rows."""
     admissible = delta < limits.delta
     admissible[space.members] = False
     candidates = np.flatnonzero(admissible)
-    if len(candidates) > space.size:
-        candidates = candidates[np.argpartition(delta[candidates], space.size - 1)[: space.size]]
-    return np.sort(candidates)
+    if len(candidates) <= space.size:
+        return candidates
+    squared = delta[candidates] ** 2
+    last = np.sort(squared)[space.size - 1]
+    sure = candidates[squared < last - limits.squared_tie]
+    tied = candidates[np.abs(squared - last) <= limits.squared_tie]  # in index order
+    return np.sort(np.r_[sure, tied[: space.size - len(sure)]])
 
 
 def candidates_for(space: Eigenspace, X: np.ndarray, blocks: PostureBlocks, limits: Thresholds) -> np.ndarray:
@@ -26,7 +31,7 @@ def candidates_for(space: Eigenspace, X: np.ndarray, blocks: PostureBlocks, limi
     members[blocks.position[space.members]] = True
     return _block_candidates(
         blocks.points, blocks.order, blocks.start, blocks.centres, blocks.radii, members, space.mean, space.basis,
-        limits.delta, space.size,
+        limits.delta, space.size, limits.squared_tie,
     )  # fmt: skip
 
 

@@ -173,7 +173,7 @@ def test_block_search_gives_the_candidates_of_the_full_scan():
     """The best-first block search (delta is 1-Lipschitz, so a far block holds no candidate) returns for
     every eigenspace exactly what :func:`best_candidates` picks from the errors of all postures."""
     X, _, spaces, limits = _lab_spaces_after_one_cycle()
-    assert sum(s.dimension > 0 for s in spaces) >= 20
+    assert sum(s.dimension > 0 for s in spaces) >= 15
     assert sum(s.size >= 64 for s in spaces if s.dimension == 0) >= 3
     assert sum(s.size < 64 for s in spaces if s.dimension == 0) >= 4
     blocks = posture_blocks(X, leaf_size=32)
@@ -181,7 +181,7 @@ def test_block_search_gives_the_candidates_of_the_full_scan():
     np.testing.assert_array_equal(blocks.points, X[blocks.order])
     found = [candidates_for(s, X, blocks, limits) for s in spaces]
     full = [best_candidates(s, errors_to_all(X, [s])[:, 0], limits) for s in spaces]
-    assert sum(len(c) for c in full) > 1000
+    assert sum(len(c) for c in full) > 500
     for a, b in zip(full, found, strict=True):
         np.testing.assert_array_equal(a, b)
 

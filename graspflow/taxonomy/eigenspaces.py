@@ -167,9 +167,11 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
                     lambda s: grow(s, X, blocks, limits, self.growth_iterations), growing
                 )
                 counts = {o: 0 for o in OUTCOMES}
-                for outcome in grown:
+                for outcome in list(grown):
                     for o, c in outcome.items():
                         counts[o] += c
+                for s in growing:
+                    refit(s, X)
                 before = len(spaces)
                 spaces = reduce_datapoints(spaces, X, limits, n_jobs=self.n_jobs)
                 spaces = select_eigenspaces(spaces, X, limits)

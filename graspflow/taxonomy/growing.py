@@ -68,33 +68,78 @@ def make_seeds(groups: np.ndarray, scope: int) -> list[Eigenspace]:
     return seeds
 
 
+# Extra places in the candidate heap: the postures just past the ``count``-th smallest delta, so that those
+# tied with it are seen without a second search.
+_TIE_SLACK = 4
+
+
 @njit(cache=True, nogil=True)
-def _block_candidates(points, order, start, centres, radii, skip, mean, basis, threshold, count):
+def _block_candidates(points, order, start, centres, radii, skip, mean, basis, threshold, count, tie):
     """The ``count`` rows with the smallest delta below ``threshold``, in index order, among the postures
     not marked in ``skip``, by a best-first search over the blocks. delta is 1-Lipschitz in the posture,
     so no posture of a block whose centre lies at delta_c from the space is closer than delta_c - radius:
-    blocks are read in the order of that bound, until it reaches the threshold or the count-th smallest
-    delta found. ``points`` are the postures in block order (``points[i]`` is row ``order[i]``), and
-    ``skip`` is indexed the same way, so that a block is read from contiguous memory."""
+    blocks are read in the order of that bound, until it reaches the threshold or the largest delta kept.
+    ``points`` are the postures in block order (``points[i]`` is row ``order[i]``), and ``skip`` is indexed
+    the same way, so that a block is read from contiguous memory.
+
+    Squared deltas within ``tie`` of the ``count``-th smallest are one value: of the postures tied there,
+    the lowest rows enter, so that which of two equally near postures (a glove's quantised readings, a held
+    posture recorded twice) enters does not hang on rounding."""
     centred = np.empty(points.shape[1])
     bounds = np.empty(len(radii))
     for b in range(len(radii)):
         bounds[b] = np.sqrt(_squared_delta(centres[b], mean, basis, centred)) - radii[b] - 1e-9  # round-off
     near = np.flatnonzero(bounds < threshold)
     near = near[np.argsort(bounds[near])]
-    heap_squared = np.empty(count)  # squared deltas: the same order, no root per posture
-    heap_row = np.empty(count, dtype=np.int64)
+    capacity = count + _TIE_SLACK
+    heap_squared = np.empty(capacity)  # squared deltas: the same order, no root per posture
+    heap_row = np.empty(capacity, dtype=np.int64)
     n, limit = 0, threshold * threshold
     for b in near:
-        if n == count and bounds[b] >= np.sqrt(heap_squared[0]):
+        if n == capacity and bounds[b] >= np.sqrt(heap_squared[0]):
             break
         for position in range(start[b], start[b + 1]):
             if skip[position]:
                 continue
             squared = _squared_delta(points[position], mean, basis, centred)
-            if squared < limit and (n < count or squared < heap_squared[0]):
+            if squared < limit and (n < capacity or squared < heap_squared[0]):
                 n = _offer(heap_squared, heap_row, n, squared, order[position])
-    return np.sort(heap_row[:n])
+    if n <= count:
+        return np.sort(heap_row[:n])
+    by_value = np.argsort(heap_squared[:n])
+    values, rows = heap_squared[:n][by_value], heap_row[:n][by_value]
+    last = values[count - 1]
+    tied = np.abs(values - last) <= tie
+    if n == capacity and tied[-1]:  # the tie runs past the heap: gather all of it
+        return _tied_candidates(points, order, start, bounds, near, skip, mean, basis, limit, count, tie, last)
+    sure = rows[:count][~tied[:count]]
+    band = np.sort(rows[tied])
+    return np.sort(np.concatenate((sure, band[: count - len(sure)])))
+
+
+@njit(cache=True, nogil=True)
+def _tied_candidates(points, order, start, bounds, near, skip, mean, basis, limit, count, tie, last):
+    """The candidates of :func:`_block_candidates` when more postures tie at the ``count``-th smallest
+    squared delta ``last`` than its heap holds: a second pass over the blocks near enough."""
+    centred = np.empty(points.shape[1])
+    reach = np.sqrt(last + tie)
+    sure, band = [], []
+    for b in near:
+        if bounds[b] >= reach:
+            break
+        for position in range(start[b], start[b + 1]):
+            if skip[position]:
+                continue
+            squared = _squared_delta(points[position], mean, basis, centred)
+            if squared >= limit or squared > last + tie:
+                continue
+            if squared < last - tie:
+                sure.append(order[position])
+            else:
+                band.append(order[position])
+    chosen = np.array(sure, dtype=np.int64)
+    tied = np.sort(np.array(band, dtype=np.int64))
+    return np.sort(np.concatenate((chosen, tied[: count - len(chosen)])))
 
 
 @njit(cache=True, nogil=True)
@@ -178,7 +223,7 @@ def grow(
     members, held, total, scatter, dimension, rho, mean, basis, counts, stopped = _grow_until_stopped(
         X, blocks.points, blocks.order, blocks.position, blocks.start, blocks.centres, blocks.radii, inside, seen,
         space.members, held, space.total, space.scatter, space.dimension, space.rho, space.mean, space.basis,
-        limits.delta, limits.rho_upgrade, limits.rho_accept, limits.max_dimension,
+        limits.delta, limits.squared_tie, limits.rho_upgrade, limits.rho_accept, limits.max_dimension,
         2**62 if max_steps is None else max_steps,
     )  # fmt: skip
     space.members, space.held, space.total, space.scatter = members, held, total, scatter
@@ -193,7 +238,7 @@ _scratch = threading.local()  # per thread: membership masks that the growing ke
 @njit(cache=True, nogil=True)
 def _grow_until_stopped(
     X, points, order, position, start, centres, radii, inside, seen, members, held, total, scatter, dimension, rho,
-    mean, basis, delta_th, rho_upgrade, rho_accept, max_dimension, max_steps,
+    mean, basis, delta_th, tie, rho_upgrade, rho_accept, max_dimension, max_steps,
 ):  # fmt: skip
     inside[position[members]] = True  # by position in block order, as the search reads it
     seen[held] = True
@@ -201,7 +246,7 @@ def _grow_until_stopped(
     entered, novel = [members], [held]  # sorted arrays whose union is the new members / held postures
     size, stopped = len(members), False
     for _ in range(max_steps):
-        chosen = _block_candidates(points, order, start, centres, radii, inside, mean, basis, delta_th, size)
+        chosen = _block_candidates(points, order, start, centres, radii, inside, mean, basis, delta_th, size, tie)
         if len(chosen) == 0:
             counts[_EXHAUSTED] += 1
             stopped = True

@@ -16,6 +16,7 @@ from joblib import effective_n_jobs
 from numba import njit
 
 from graspflow.taxonomy.subspaces import (
+    TIE_TOLERANCE,
     Eigenspace,
     Thresholds,
     _squared_delta,
@@ -55,9 +56,10 @@ def _pair_errors(X, point, owner, means, bases, dims):
 
 
 @njit(cache=True, nogil=True)
-def _best_pairs(X, point, offsets, lo, hi, means, bases, dims, keep):
+def _best_pairs(X, point, offsets, lo, hi, means, bases, dims, keep, tie):
     """For the pairs ``lo:hi`` (pair i: posture point[i] in the space j with offsets[j] <= i < offsets[j + 1]),
-    each posture's ``keep`` smallest deltas and their pairs, in order (ties: the earlier pair)."""
+    each posture's ``keep`` smallest deltas and their pairs, in order (deltas within ``tie``: the earlier
+    pair)."""
     best_error = np.full((len(X), keep), np.inf)
     best_pair = np.full((len(X), keep), -1, dtype=np.int64)
     centred = np.empty(X.shape[1])
@@ -67,9 +69,9 @@ def _best_pairs(X, point, offsets, lo, hi, means, bases, dims, keep):
             j += 1
         p = point[i]
         e = np.sqrt(_squared_delta(X[p], means[j], bases[j, : dims[j]], centred))  # as member_errors
-        if e < best_error[p, keep - 1]:
+        if e < best_error[p, keep - 1] - tie:
             k = keep - 1
-            while k > 0 and best_error[p, k - 1] > e:
+            while k > 0 and best_error[p, k - 1] > e + tie:
                 best_error[p, k], best_pair[p, k] = best_error[p, k - 1], best_pair[p, k - 1]
                 k -= 1
             best_error[p, k], best_pair[p, k] = e, i
@@ -77,14 +79,14 @@ def _best_pairs(X, point, offsets, lo, hi, means, bases, dims, keep):
 
 
 @njit(cache=True, nogil=True)
-def _merged_best(error_a, pair_a, error_b, pair_b):
+def _merged_best(error_a, pair_a, error_b, pair_b, tie):
     """Merge two per-posture best lists, ``a`` from pairs before ``b``'s (so ``a`` wins ties)."""
     keep = error_a.shape[1]
     error, pair = np.empty_like(error_a), np.empty_like(pair_a)
     for p in range(len(error_a)):
         ia = ib = 0
         for k in range(keep):
-            if error_a[p, ia] <= error_b[p, ib]:
+            if error_a[p, ia] <= error_b[p, ib] + tie:
                 error[p, k], pair[p, k] = error_a[p, ia], pair_a[p, ia]
                 ia += 1
             else:
@@ -93,9 +95,11 @@ def _merged_best(error_a, pair_a, error_b, pair_b):
     return error, pair
 
 
-def best_memberships(spaces: list[Eigenspace], X: np.ndarray, keep: int, threads: int) -> list[np.ndarray]:
+def best_memberships(
+    spaces: list[Eigenspace], X: np.ndarray, keep: int, threads: int, tie: float = 0.0
+) -> list[np.ndarray]:
     """For each eigenspace, which of its members it reconstructs among the ``keep`` best of all eigenspaces
-    holding that posture (ties: the earlier eigenspace). The (eigenspace, member) pairs are cut into
+    holding that posture (deltas within ``tie``: the earlier eigenspace). The (eigenspace, member) pairs are cut into
     ``threads`` ranges whose per-posture best lists are merged; no error is stored per pair (about
     2 x 10^8 pairs in the first cycle at 100,000 postures)."""
     point = np.concatenate([s.members for s in spaces])
@@ -104,13 +108,13 @@ def best_memberships(spaces: list[Eigenspace], X: np.ndarray, keep: int, threads
     cuts = np.linspace(0, len(point), threads + 1).astype(np.int64)
 
     def part(k):
-        return _best_pairs(X, point, offsets, cuts[k], cuts[k + 1], means, bases, dims, keep)
+        return _best_pairs(X, point, offsets, cuts[k], cuts[k + 1], means, bases, dims, keep, tie)
 
     with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
         parts = list((pool.map if pool else map)(part, range(threads)))
     error, pair = parts[0]
     for other in parts[1:]:
-        error, pair = _merged_best(error, pair, *other)
+        error, pair = _merged_best(error, pair, *other, tie)
     kept = np.zeros(len(point), dtype=bool)
     kept[pair[pair >= 0]] = True
     return np.split(kept, offsets[1:-1])  # the pairs are laid out space by space
@@ -125,7 +129,9 @@ def reduce_datapoints(
     if not spaces:
         return spaces
     out = []
-    for space, kept in zip(spaces, best_memberships(spaces, X, keep, effective_n_jobs(n_jobs)), strict=True):
+    for space, kept in zip(
+        spaces, best_memberships(spaces, X, keep, effective_n_jobs(n_jobs), limits.tie), strict=True
+    ):
         if kept.all():
             out.append(space)
             continue
@@ -179,13 +185,15 @@ def greedy_selection(C: sp.csr_matrix) -> np.ndarray:
     if r == 0:
         return np.empty(0, dtype=np.int64)
     gains = C.diagonal().astype(float).copy()
+    tie = TIE_TOLERANCE * max(1.0, float(np.abs(gains).max()))
     chosen = np.zeros(r, dtype=bool)
     off = (C - sp.diags(C.diagonal())).tocsr()
     while True:  # adding j changes every other k's gain by 2 c_jk
         candidates = np.where(chosen, -np.inf, gains)
-        j = int(np.argmax(candidates))
-        if candidates[j] <= 0.0:
+        best = candidates.max()
+        if best <= tie:  # a gain within rounding of zero is none (a duplicate of a chosen order-0 space)
             break
+        j = int(np.flatnonzero(candidates >= best - tie)[0])  # ties within rounding: the earlier eigenspace
         chosen[j] = True
         row = slice(off.indptr[j], off.indptr[j + 1])
         gains[off.indices[row]] += 2.0 * off.data[row]
@@ -216,10 +224,7 @@ def unify(
         return spaces
     owner, point, error = member_errors(spaces, X)
     if groups is None:
-        order = np.lexsort((error, point))
-        point_sorted = point[order]
-        best = order[np.r_[True, point_sorted[1:] != point_sorted[:-1]]]
-        assigned = [np.sort(point[best][owner[best] == j]) for j in range(len(spaces))]
+        assigned = best_owner_members(len(spaces), owner, point, error, limits.tie)
     else:
         assigned = movement_members(spaces, X, limits, groups, owner, point)
     out = []
@@ -232,6 +237,20 @@ def unify(
         if space.dimension > 0:
             out.append(space)
     return out
+
+
+def best_owner_members(
+    n_spaces: int, owner: np.ndarray, point: np.ndarray, error: np.ndarray, tie: float
+) -> list[np.ndarray]:
+    """Each posture to the eigenspace (among those holding it) that reconstructs it best; deltas within
+    ``tie`` of the best are tied, and of those the earlier eigenspace takes it."""
+    least = np.full(point.max() + 1, np.inf)
+    np.minimum.at(least, point, error)
+    near = error <= least[point] + tie
+    order = np.lexsort((owner, point))  # by posture, then eigenspace
+    order = order[near[order]]
+    first = order[np.r_[True, point[order][1:] != point[order][:-1]]]
+    return [np.sort(point[first][owner[first] == j]) for j in range(n_spaces)]
 
 
 def movement_members(
@@ -257,7 +276,10 @@ def movement_members(
     squared = np.zeros((n_movements, n_spaces))
     np.add.at(squared, movement, errors**2)
     most = votes == votes.max(axis=1, keepdims=True)
-    chosen = np.argmin(np.where(most, squared, np.inf), axis=1)  # most votes; ties: the smaller error
+    # most votes; ties: the smaller summed error, and sums within rounding of it: the earlier eigenspace
+    contest = np.where(most, squared, np.inf)
+    least = contest.min(axis=1, keepdims=True)
+    chosen = np.argmax(contest <= least + TIE_TOLERANCE * np.maximum(least, limits.delta**2), axis=1)
     held = votes.max(axis=1) > 0
     rows = np.arange(len(X))
     target = chosen[movement]

@@ -11,6 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+# Values closer than this, relative to delta_th (errors) or to their own scale (savings), are one value:
+# which of two equally near postures enters an eigenspace, which of two identical eigenspaces is kept, or
+# whether a saving of zero is a gain, must not hang on the last bits of the arithmetic (the BLAS kernel,
+# the CPU, a rounding of the input). Ties are then broken by index.
+TIE_TOLERANCE = 1e-8
+
 # Eigenspaces whose errors are computed together in one matrix product (bounds the memory used).
 _SCAN_CHUNK_COLUMNS = 256
 
@@ -46,6 +52,16 @@ class Thresholds:
     k2: float  # K2/K0, cost of one coefficient
     k1: float = 1.0  # K1/K0, cost of one eigendirection (= one posture, seed 000 after Eq. 4)
     max_dimension: int = 2**31  # no dimension upgrade beyond it
+
+    @property
+    def tie(self) -> float:
+        """Errors (delta) closer than this are tied."""
+        return TIE_TOLERANCE * self.delta
+
+    @property
+    def squared_tie(self) -> float:
+        """Squared errors under delta_th closer than this are tied (|a^2 - b^2| <= 2 delta_th |a - b|)."""
+        return 2.0 * self.delta * self.tie
 
 
 SIGMA_NORMS = ("mean_variance", "spectral", "frobenius")
@@ -99,11 +115,20 @@ def refit(space: Eigenspace, X: np.ndarray, limits: Thresholds | None = None) ->
         rho = rho_by_dimension(values)
         while limits is not None and d > 0 and rho[d - 1] < limits.rho_upgrade:
             d -= 1
-        space.basis, space.rho = vectors[:, ::-1][:, :d].T.copy(), float(rho[d])
+        space.basis, space.rho = signed_directions(vectors[:, ::-1][:, :d].T), float(rho[d])
     if d == 0:  # an order-0 space is its mean; rho(0) needs only the trace
         space.basis, space.rho = np.empty((0, X.shape[1])), float(np.sqrt(max(np.trace(cov), 0.0)))
     space.dimension = d
     return space
+
+
+def signed_directions(directions: np.ndarray) -> np.ndarray:
+    """Eigenvectors with a sign that does not depend on the LAPACK build: each row's largest component
+    (the first of those within 1e-6 of it) is positive."""
+    magnitude = np.abs(directions)
+    lead = np.argmax(magnitude >= magnitude.max(axis=1, keepdims=True) * (1 - 1e-6), axis=1)
+    signs = np.where(directions[np.arange(len(directions)), lead] < 0, -1.0, 1.0)
+    return np.ascontiguousarray(directions * signs[:, None])
 
 
 def lower_dimension(space: Eigenspace, X: np.ndarray, limits: Thresholds) -> Eigenspace:
