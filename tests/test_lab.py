@@ -243,3 +243,30 @@ ingest:
     assert (trials["kind"] == "icub_grasp").sum() == 2
     again = runner.invoke(app, ["run", str(config), "-q"])
     assert "lab: up to date" in again.stderr and "ingest: up to date" in again.stderr
+
+
+def _stored_opposition_thumbs() -> dict:
+    import yaml
+
+    from graspflow.lab.grasp_types import OPPOSITION_FILE
+
+    return yaml.safe_load(OPPOSITION_FILE.read_text())
+
+
+def test_the_stored_opposition_thumbs_are_the_solved_ones():
+    """The thumb postures the lab's families are built from are what the solver gives today (to 1e-6 rad,
+    where BLAS kernels differ by 1e-7): the stored file is not stale. One family here; all in the slow tests."""
+    from graspflow.lab.grasp_types import solve_opposition_thumbs
+
+    solved = solve_opposition_thumbs(("thumb_index",))
+    np.testing.assert_allclose(_stored_opposition_thumbs()["thumb_index"], solved["thumb_index"], atol=1e-6, rtol=0)
+
+
+@pytest.mark.slow
+def test_every_stored_opposition_thumb_is_the_solved_one():
+    from graspflow.lab.grasp_types import solve_opposition_thumbs
+
+    stored, solved = _stored_opposition_thumbs(), solve_opposition_thumbs()
+    assert sorted(stored) == sorted(solved)
+    for name, rows in solved.items():
+        np.testing.assert_allclose(stored[name], rows, atol=1e-6, rtol=0, err_msg=name)

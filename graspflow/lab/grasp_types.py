@@ -20,8 +20,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
+import yaml
 from scipy.optimize import least_squares
 
 from graspflow.hand.joint_sets import human_limits
@@ -367,36 +369,99 @@ def _solve_thumb(hand, posture: np.ndarray, target, gap_m: float) -> np.ndarray:
         k = keypoints_openpose21(hand, forward_kinematics(hand, q[None], np.eye(4)[None]))[0]
         return np.r_[200.0 * (np.linalg.norm(k[4] - target(k)) - gap_m - _PAD_M), 0.2 * (x - posture[thumb])]
 
-    start = np.clip(posture[thumb], lower[thumb], upper[thumb])
+    low, high = lower[thumb], upper[thumb]
+    start = np.clip(posture[thumb], low, high)
+    x = least_squares(residual, start, bounds=(low, high), xtol=1e-10, ftol=1e-10).x
+    # The bounded solver (an interior method) creeps towards a limit it ends on and stops short of it by
+    # an amount that hangs on rounding; the limits it reached are set exactly and the rest is solved to
+    # machine precision, so that the families are the same on every CPU and BLAS.
+    at_low, at_high = x - low < 1e-6, high - x < 1e-6
+    x = np.where(at_low, low, np.where(at_high, high, x))
+    free = ~(at_low | at_high)
+    if free.any():
+
+        def free_residual(y):
+            z = x.copy()
+            z[free] = y
+            return residual(z)
+
+        polished = least_squares(free_residual, x[free], method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15).x
+        if np.all((polished >= low[free]) & (polished <= high[free])):
+            x[free] = polished
     solved = posture.copy()
-    solved[thumb] = least_squares(residual, start, bounds=(lower[thumb], upper[thumb]), xtol=1e-6, ftol=1e-6).x
+    solved[thumb] = x
     return solved
 
 
-@lru_cache(maxsize=1)
-def grasp_types() -> tuple[GraspType, ...]:
-    """The lab's grasp families, with opposition thumbs solved on a nominal hand (cached, about 2 s)."""
+OPPOSITION_FILE = Path(__file__).with_name("opposition_thumbs.yaml")
+_APERTURES = (-1.0, 0.0, 1.0)  # family coordinates c1 at which the thumb is solved
+
+
+def solve_opposition_thumbs(names: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """For each opposition grasp type (or those ``names``), the thumb joints (3 apertures c1 = -1, 0, 1 x
+    the 5 ``_THUMB`` joints, radians) solved on a nominal lab hand (about 30 s for all)."""
     from graspflow.lab.anatomy import sample_hand
 
     nominal = sample_hand(
         "nominal", np.random.default_rng(0), hand_length_range_m=(0.185, 0.185), proportion_sd=0.0, axis_tilt_deg=0.0
     )
-    out = []
+    thumb = [_INDEX[j] for j in _THUMB]
+    out = {}
     for designed in _DESIGNED:
         target = _OPPOSITION.get(designed.name)
-        if target is None:
+        if target is None or (names is not None and designed.name not in names):
+            continue
+        fingers = _finger_direction(designed)
+        mid = mid_size_m(designed.name)
+        out[designed.name] = np.stack(
+            [
+                _solve_thumb(nominal, designed.base + c * fingers, target, max(mid + c * APERTURE_UNIT_M, 0.0))[thumb]
+                for c in _APERTURES
+            ]
+        )
+    return out
+
+
+def write_opposition_thumbs(path: Path = OPPOSITION_FILE) -> None:
+    """Solve the opposition thumbs and write them where :func:`grasp_types` reads them."""
+    lines = [
+        "# The thumb joints of the lab's opposition grasp types (radians; rows: aperture c1 = -1, 0, 1; columns:",
+        f"# {', '.join(_THUMB)}), solved on the nominal lab hand by",
+        "# graspflow.lab.grasp_types.write_opposition_thumbs. They are stored rather than solved at each run",
+        "# because a bounded least-squares solve ends where rounding lets it, which differs between BLAS",
+        "# kernels by about 1e-7 rad: enough to move a glove's 8-bit counts across a rounding boundary.",
+    ]
+    for name, rows in solve_opposition_thumbs().items():
+        lines.append(f"{name}:")
+        lines += ["  - [" + ", ".join(repr(float(v)) for v in row) + "]" for row in rows]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _finger_direction(designed: GraspType) -> np.ndarray:
+    """The designed size direction with its thumb part removed (the thumb's part is solved)."""
+    fingers = designed.directions[0].copy()
+    fingers[[_INDEX[j] for j in _THUMB]] = 0.0
+    return fingers
+
+
+@lru_cache(maxsize=1)
+def grasp_types() -> tuple[GraspType, ...]:
+    """The lab's grasp families, with the opposition thumbs of :data:`OPPOSITION_FILE`: the family's base
+    holds the thumb solved at c1 = 0, and its size direction the thumb's change per unit of c1."""
+    solved = yaml.safe_load(OPPOSITION_FILE.read_text())
+    thumb = [_INDEX[j] for j in _THUMB]
+    out = []
+    for designed in _DESIGNED:
+        if designed.name not in _OPPOSITION:
             out.append(designed)
             continue
-        mid = mid_size_m(designed.name)
-        fingers = designed.directions[0].copy()
-        fingers[[_INDEX[j] for j in _THUMB]] = 0.0  # the thumb's part of d1 is solved, not designed
-        solved = [
-            _solve_thumb(nominal, designed.base + c * fingers, target, max(mid + c * APERTURE_UNIT_M, 0.0))
-            for c in (-1.0, 0.0, 1.0)
-        ]
+        rows = np.asarray(solved[designed.name], dtype=float)
+        base = designed.base.copy()
+        base[thumb] = rows[1]
         directions = designed.directions.copy()
-        directions[0] = (solved[2] - solved[0]) / 2.0
-        out.append(GraspType(designed.name, designed.kind, solved[1], directions))
+        directions[0] = _finger_direction(designed)
+        directions[0, thumb] = (rows[2] - rows[0]) / 2.0
+        out.append(GraspType(designed.name, designed.kind, base, directions))
     return tuple(out)
 
 
