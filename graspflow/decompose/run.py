@@ -128,6 +128,11 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
             line += f"; PC1 {cum[0]:.0%}, PC1+2 {cum[1]:.0%} of the variance"
         if method == "ica":
             line += "; kurtosis " + ", ".join(f"{v:.1f}" for v in syn.extra["kurtosis"])
+            if not syn.converged:
+                line += (
+                    "; FastICA did not converge: these postures do not identify independent components, and "
+                    "the components found differ between machines"
+                )
         if method == "nmfsc":
             line += "; sparseness " + ", ".join(f"{v:.3f}" for v in syn.extra["sparseness"])
         result.summary.append(line)

@@ -6,12 +6,14 @@ components in joint space, per-posture scores, and what the method says about it
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import kurtosis
 from sklearn.cluster import KMeans
 from sklearn.decomposition import NMF, PCA, FastICA
+from sklearn.exceptions import ConvergenceWarning
 
 from graspflow.decompose.nmfsc import SparseNMF
 
@@ -24,6 +26,7 @@ class Synergies:
     scores: np.ndarray  # (n_postures, k)
     coefficient_range: np.ndarray  # (k, 2) coefficients that keep reconstructions meaningful
     extra: dict = field(default_factory=dict)  # per-component facts (variance, kurtosis, sparseness, ...)
+    converged: bool = True  # an iterative method reached its tolerance
 
     def reconstruct(self, k: int | None = None) -> np.ndarray:
         k = len(self.components) if k is None else k
@@ -37,7 +40,15 @@ def pca_synergies(X: np.ndarray, k: int) -> Synergies:
     and the unit-scaled components" -- the covariance of the data with a unit-length PC is the PC's
     standard deviation, so coefficients span +-2 sd (95 % of the postures along it).
     """
-    model = PCA(n_components=min(k, *X.shape)).fit(X)
+    # At most the rank of the centred postures: a direction of no variance is no synergy, and its orientation
+    # in the null space is whatever the SVD's rounding leaves (it differs between BLAS kernels).
+    model = PCA(n_components=min(k, len(X) - 1, X.shape[1])).fit(X)
+    kept = model.explained_variance_ > 1e-12 * model.explained_variance_.sum()
+    if not kept.all():
+        model.components_, model.n_components_ = model.components_[kept], int(kept.sum())
+        model.explained_variance_ = model.explained_variance_[kept]
+        model.explained_variance_ratio_ = model.explained_variance_ratio_[kept]
+        model.singular_values_ = model.singular_values_[kept]
     scores = model.transform(X)
     sd = np.sqrt(model.explained_variance_)
     return Synergies(
@@ -62,8 +73,17 @@ def ica_synergies(X: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, s
       largest [c_min, c_max] for which mean + c * component stays inside the joint limits (its Table I)
       and within the sources' observed range.
     """
-    model = FastICA(n_components=min(k, *X.shape), whiten="unit-variance", random_state=seed, max_iter=2000)
-    sources = model.fit_transform(X)
+    # Converged far past scikit-learn's default tolerance (1e-4): FastICA's fixed-point iteration amplifies
+    # rounding early on, and stopped at 1e-4 the components of two BLAS kernels differ by 1e-8; at 1e-10, by
+    # 1e-11 (measured on the lab glove). Where it does not converge, the postures do not identify
+    # independent components and the ones returned follow rounding; ``converged`` says so.
+    model = FastICA(
+        n_components=min(k, len(X) - 1, X.shape[1]), whiten="unit-variance", random_state=seed, max_iter=5000, tol=1e-10
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ConvergenceWarning)
+        sources = model.fit_transform(X)
+    converged = not any(issubclass(w.category, ConvergenceWarning) for w in caught)
     mixing = model.mixing_.T  # (k, n_joints): posture = mean + sources @ mixing
     skew = np.mean(sources**3, axis=0)
     sign = np.where(skew < 0, -1.0, 1.0)
@@ -73,7 +93,7 @@ def ica_synergies(X: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, s
     sources, mixing, tails = sources[:, order], mixing[order], tails[order]
     mean = model.mean_
     ranges = np.stack([_limit_range(mean, c, lower, upper, sources[:, j]) for j, c in enumerate(mixing)])
-    return Synergies("ica", mean, mixing, sources, ranges, {"kurtosis": tails})
+    return Synergies("ica", mean, mixing, sources, ranges, {"kurtosis": tails}, converged=converged)
 
 
 def _limit_range(mean, component, lower, upper, observed) -> np.ndarray:

@@ -16,6 +16,9 @@ from scipy.signal import savgol_filter
 
 from graspflow.errors import InputError
 
+# A trial whose postures stay this close to its first ones holds one posture: its speeds are rounding only.
+_NO_MOVEMENT_RAD = 1e-9
+
 
 @dataclass(frozen=True)
 class MovementWindow:
@@ -53,7 +56,7 @@ def movement_window(
     start = angles[: max(1, round(0.2 * rate_hz))].mean(axis=0)
     distance = np.linalg.norm(angles - start, axis=1)
     peak_distance = distance.max()
-    if peak_distance <= 0:
+    if peak_distance <= _NO_MOVEMENT_RAD:  # one posture held throughout (the rest is rounding)
         return MovementWindow(0, n - 1)
     halfway = int(np.argmax(distance > 0.5 * peak_distance))
     near = np.flatnonzero(distance[:halfway] <= onset_fraction * peak_distance)
@@ -70,8 +73,11 @@ def movement_window(
         end = int(np.argmax(distance))
     end = max(end, onset)
     if closing_only and end - onset > 2:
-        inner = np.arange(onset + 1, end)
-        onset = int(inner[np.argmin(speed[inner])])
+        inner = speed[onset + 1 : end]
+        # The first of the slowest instants: a held glove's speed is zero up to the rounding of the filter's
+        # coefficients, which differs between BLAS kernels, so speeds that close are one value.
+        slowest = np.flatnonzero(inner <= inner.min() + 1e-9 * speed.max())[0]
+        onset = onset + 1 + int(slowest)
     return MovementWindow(onset, end)
 
 
