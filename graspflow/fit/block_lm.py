@@ -141,6 +141,11 @@ def solve_blocks(
                 else:
                     residuals, jac_shared, jac_block = evaluate(shared, blocks, True)
                 break
+            # At a minimum the model promises less than rounding can show: as MINPACK's ftol test, both the
+            # promised and the actual relative change under ftol end the solve (a rejected step changes nothing).
+            if predicted <= ftol * cost and abs(cost - new_cost) <= ftol * cost:
+                converged = True
+                break
             damping, growth = damping * growth, growth * 2.0
         if converged:
             break
