@@ -62,7 +62,8 @@ def test_the_top_approach_faces_the_object_from_above_at_the_clearance(rbo3):
     rotation, origin = approach_pose(rbo3, CD_CASE, 0.02, "top")
     np.testing.assert_allclose(-rotation[:, 2], [0.0, 0.0, -1.0])  # palmar down
     palm_centre = origin + rotation @ (np.array([0.07, 0.0, -0.015]) * rbo3.scale)
-    np.testing.assert_allclose(palm_centre, [0.0, 0.0, 2 * CD_CASE.size[2] + 0.02], atol=1e-12)
+    # the pose is a command, rounded to a nanometre
+    np.testing.assert_allclose(palm_centre, [0.0, 0.0, 2 * CD_CASE.size[2] + 0.02], atol=1e-9)
     side = approach_pose(rbo3, CD_CASE, 0.02, "side", height_m=0.01)
     np.testing.assert_allclose(side[1] - side_approach(rbo3, CD_CASE, 0.02)[1], [0.0, 0.0, 0.01])
 

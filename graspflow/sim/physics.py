@@ -10,6 +10,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numpy as np
+
+# Everything a trial hands to MuJoCo (poses, joint targets, control steps) is rounded to this many decimals
+# of its SI unit (a nanometre, a nanoradian). Contact dynamics amplify a difference in the last bits of a
+# command, such as another BLAS kernel or CPU leaves in the stages before or in a pose's matrix product,
+# into another grasp; rounded, the same inputs give the same trial.
+COMMAND_DECIMALS = 9
+
+
+def command(values) -> np.ndarray:
+    """``values`` rounded as MuJoCo is given them (:data:`COMMAND_DECIMALS`)."""
+    return np.round(np.asarray(values, dtype=float), COMMAND_DECIMALS)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ import pandas as pd
 from graspflow.errors import InputError
 from graspflow.map.policies import takes_encoders
 from graspflow.robot.hand import RobotHand
+from graspflow.sim.physics import command
 
 REFERENCES = "cutkosky1989"
 
@@ -43,7 +44,9 @@ def answers_to(label: str, grasp_type: str) -> bool:
 
 
 def _joint_values(rows: pd.DataFrame, hand: RobotHand) -> np.ndarray:
-    return rows[[f"q_{j}" for j in hand.joints]].to_numpy(dtype=float)
+    """The hand's joint columns, rounded as the trial's commands are (the map's last digits differ between
+    machines)."""
+    return command(rows[[f"q_{j}" for j in hand.joints]].to_numpy(dtype=float))
 
 
 def policy_preshape(policies: pd.DataFrame, hand: RobotHand, name: str, obj: str, k: int) -> np.ndarray:

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from graspflow.robot.hand import RobotHand
-from graspflow.sim.physics import ContactSettings, apply_settings, object_contacts
+from graspflow.sim.physics import ContactSettings, apply_settings, command, object_contacts
 
 HAND_PREFIX = "hand/"
 TABLE_TOP_Z = 0.0
@@ -90,7 +90,7 @@ def hand_base_pose(hand: RobotHand, palm_rotation: np.ndarray, palm_origin: np.n
     if hand.spec.palm.side == "left":
         palm_rotation = np.asarray(palm_rotation) @ np.diag([1.0, -1.0, 1.0])
     rotation = palm_rotation @ alignment.rotation.T
-    return palm_origin - rotation @ alignment.origin, rotation
+    return command(palm_origin - rotation @ alignment.origin), command(rotation)
 
 
 def build_scene(
@@ -190,7 +190,7 @@ def approach_pose(
     depth = obj.size[0] if direction == "side" else obj.half_height()  # the object's half size along the approach
     centre = np.array([0.0, 0.0, TABLE_TOP_Z + obj.half_height() + (height_m if direction == "side" else 0.0)])
     palm_point = PALM_CENTRE * hand.scale - np.array([0.0, 0.0, depth + clearance_m])
-    return rotation, centre - rotation @ palm_point
+    return rotation, command(centre - rotation @ palm_point)
 
 
 def side_approach(hand: RobotHand, obj: ObjectSpec, clearance_m: float = 0.015) -> tuple[np.ndarray, np.ndarray]:

@@ -7,6 +7,7 @@ import zlib
 import numpy as np
 import pandas as pd
 
+from graspflow.sim.physics import command
 from graspflow.sim.scene import TABLE_TOP_Z, ObjectSpec
 
 Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
@@ -46,7 +47,7 @@ def jitter_approach(
     c, s = np.cos(turn), np.sin(turn)
     about_z = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     centre = np.array([0.0, 0.0, TABLE_TOP_Z + obj.half_height()])
-    return about_z @ rotation, centre + about_z @ (origin - centre) + shift, shift, float(turn)
+    return command(about_z @ rotation), command(centre + about_z @ (origin - centre) + shift), shift, float(turn)
 
 
 def sweep_table(grasps: pd.DataFrame) -> pd.DataFrame:

@@ -11,6 +11,7 @@ import numpy as np
 from graspflow.robot.hand import RobotHand
 from graspflow.sim.envelope import EnvelopeResult, EnvelopeSettings, envelope
 from graspflow.sim.grade import grade
+from graspflow.sim.physics import command
 from graspflow.sim.pull import DIRECTIONS, PullResult, PullSettings, pull, rolled_out_pulls, step_through
 from graspflow.sim.quality import q1
 from graspflow.sim.scene import Scene, deepest_overlap
@@ -111,6 +112,7 @@ def _place_hand(scene: Scene, data: mujoco.MjData, position: np.ndarray, quatern
     """Put the hand base and its mocap target at a pose (the weld between them holds) and update the
     kinematics."""
     address = scene.model.jnt_qposadr[scene.model.body_jntadr[scene.hand_base]]
+    position, quaternion = command(position), command(quaternion)
     data.qpos[address : address + 3], data.qpos[address + 3 : address + 7] = position, quaternion
     data.mocap_pos[scene.target], data.mocap_quat[scene.target] = position, quaternion
     mujoco.mj_kinematics(scene.model, data)
@@ -128,7 +130,7 @@ def _turned(scene: Scene, turn_deg: float) -> tuple[np.ndarray, np.ndarray]:
     position = centre + rotation.reshape(3, 3) @ (model.body_pos[scene.target_body] - centre)
     quaternion = np.empty(4)
     mujoco.mju_mulQuat(quaternion, turn, model.body_quat[scene.target_body])
-    return position, quaternion
+    return command(position), command(quaternion)
 
 
 def _least_overlap(options, overlap_at, tolerance: float) -> tuple[float, object]:
@@ -192,14 +194,14 @@ def run_trial(
     turn = raised = backoff = overlap = 0.0
     if hand is not None:
         data.qpos[scene.hand_qpos] = hand.rest
-        open_ctrl = hand.ctrl(hand.rest)
+        open_ctrl = command(hand.ctrl(hand.rest))
         data.ctrl[scene.hand_actuators] = open_ctrl
         grasp_position, quaternion, turn, raised, backoff, overlap = _clear_start(scene, data, settings)
         _place_hand(scene, data, grasp_position - settings.approach_m * scene.palm_normal, quaternion)
     mujoco.mj_forward(model, data)
     start_z = float(data.xpos[scene.object_body][2])
     if hand is not None and preshape is not None:
-        controls = _ramp(open_ctrl, hand.ctrl(preshape), _steps(model, settings.preshape_s))
+        controls = _ramp(open_ctrl, command(hand.ctrl(preshape)), _steps(model, settings.preshape_s))
         step_through(model, data, data.ctrl, controls, scene.hand_actuators)
     if hand is not None:
         back = data.mocap_pos[scene.target].copy()
@@ -212,7 +214,8 @@ def run_trial(
         names = list(hand.spec.envelope)
         actuators = scene.hand_actuators[[hand.actuators.index(a) for a in names]]
         signs = np.array([hand.spec.envelope[a] for a in names], dtype=float)
-        enveloping = envelope(model, data, actuators, signs, settings.envelope, *hand.closing_units(names))
+        units = [command(u) for u in hand.closing_units(names)]
+        enveloping = envelope(model, data, actuators, signs, settings.envelope, *units)
     mu = float(model.geom_friction[model.body_geomadr[scene.object_body], 0])
     quality = contact_quality(scene, data, mu) if hand is not None else 0.0
     if hand is not None:
