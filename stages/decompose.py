@@ -65,7 +65,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="decompose",
-    code_version="6",
+    code_version="7",
     section=DecomposeConfig,
     reads=reads,
     writes=Outputs(tables=DECOMPOSE_TABLES),

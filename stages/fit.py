@@ -49,7 +49,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="fit",
-    code_version="12",
+    code_version="13",
     section=FitConfig,
     reads=reads,
     writes=Outputs(

@@ -165,7 +165,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="map",
-    code_version="9",
+    code_version="10",
     section=MapConfig,
     reads=reads,
     writes=Outputs(tables=MAP_TABLES, files=(RENDERED,)),

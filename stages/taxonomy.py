@@ -60,7 +60,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="taxonomy",
-    code_version="10",
+    code_version="11",
     section=TaxonomyConfig,
     reads=reads,
     writes=Outputs(tables=TAXONOMY_TABLES),

@@ -133,3 +133,33 @@ def test_a_fitted_offset_names_grasps_read_through_a_biased_glove_calibration():
     assert names(offset) == list(chosen)
     # the prior pulls the estimate towards zero by prior / (segments + prior)
     np.testing.assert_allclose(-offset, bias * 8 / 11, atol=np.deg2rad(1.0))
+
+
+def _same_eigenspaces(X: np.ndarray, movements: np.ndarray, draws: int = 2) -> None:
+    """Multiple Eigenspaces on X and on X perturbed by a relative 1e-12 (``draws`` times): the same
+    eigenspaces of the same dimension holding the same postures, their means to 1e-9 rad."""
+    reference = MultipleEigenspaces().fit(X, groups=movements)
+    rng = np.random.default_rng(0)
+    for _ in range(draws):
+        other = MultipleEigenspaces().fit(X * (1.0 + 1e-12 * rng.standard_normal(X.shape)), groups=movements)
+        np.testing.assert_array_equal(other.labels_, reference.labels_)
+        np.testing.assert_array_equal(other.dimensions_, reference.dimensions_)
+        np.testing.assert_allclose(np.array(other.means_), np.array(reference.means_), rtol=0, atol=1e-9)
+
+
+def test_quantised_glove_readings_do_not_make_the_eigenspaces_hang_on_rounding():
+    """A glove's readings in steps of 2 deg put many postures at exactly the same distance from a mean, so
+    that the candidates and the reductions meet ties in exact arithmetic; broken by the last bits of the
+    sums, every 1e-12 perturbation gave another taxonomy (18-38 % of postures kept their eigenspace).
+    Broken by index, none changes."""
+    X, _, movements = synergy_grasps(seed=5, movements=10, noise_deg=0.3)
+    _same_eigenspaces(np.deg2rad(np.round(np.rad2deg(X) / 2.0) * 2.0), movements, draws=1)
+
+
+def test_the_real_icub_grasps_do_not_make_the_eigenspaces_hang_on_rounding(shared_data):
+    from graspflow.io.icub import find_icub_files, read_icub_grasp
+
+    grasps = [read_icub_grasp(p) for p in find_icub_files(shared_data / "icub_grasp" / "iCubGraspDataset")]
+    X = np.deg2rad(np.vstack([g.encoders_deg for g in grasps]))
+    movements = np.concatenate([[k] * len(g.encoders_deg) for k, g in enumerate(grasps)])
+    _same_eigenspaces(X, movements)

@@ -142,3 +142,44 @@ def test_unknown_reference_set_is_a_one_line_config_error(lab_angles, runner, tm
     assert line.startswith(f"error: {config}: taxonomy.references: ")
     assert "'cutkosky1998' is neither a built-in set ['cutkosky1989'] nor a file" in line
     assert not (tmp_path / "run").exists()
+
+
+def _build_inputs(glove) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The glove file as the stage reads it from ingest: joint angles per frame and a trials table."""
+    angles = pd.read_csv(glove)
+    angles.insert(1, "session", np.int64(1))
+    angles["frame"] = angles.groupby("trial").cumcount()
+    trials = angles.groupby(["subject", "session", "trial"], as_index=False).agg(label=("grasp_type", "first"))
+    return angles.drop(columns="grasp_type"), trials
+
+
+def test_the_taxonomy_does_not_hang_on_rounding_or_row_order(lab_angles):
+    """The same postures as the stage reads them three ways: as recorded, each angle perturbed by a relative
+    1e-12 (another BLAS kernel or CPU in the fit), and with the rows shuffled. Every posture's eigenspace,
+    every eigenspace's dimension and name, and every score are the same; the continuous results agree to
+    1e-9 of their scale."""
+    from graspflow.hand.joints import GABICCINI26
+    from graspflow.taxonomy.config import TaxonomyConfig
+    from graspflow.taxonomy.run import build_taxonomy
+
+    _, glove = lab_angles
+    angles, trials = _build_inputs(glove)
+    angles = angles[angles["trial"] < 140]  # 38 grasps of the first session (trials are numbered 100 s + k)
+    perturbed = angles.copy()
+    noise = np.random.default_rng(5).standard_normal((len(angles), len(GABICCINI26)))
+    perturbed[list(GABICCINI26)] = angles[list(GABICCINI26)].to_numpy() * (1.0 + 1e-12 * noise)
+    shuffled = angles.sample(frac=1.0, random_state=3).reset_index(drop=True)
+    cfg, references = TaxonomyConfig(joints="inner"), load_references("cutkosky1989")
+    results = [build_taxonomy(a, trials, cfg, references).tables for a in (angles, perturbed, shuffled)]
+    assert len(results[0]["eigenspaces"].frame) >= 6
+    for other in results[1:]:
+        for name, table in results[0].items():
+            a, b = table.frame, other[name].frame
+            assert list(a.columns) == list(b.columns) and len(a) == len(b), name
+            for column in a.columns:
+                x, y = a[column].to_numpy(), b[column].to_numpy()
+                if x.dtype.kind == "f":
+                    scale = np.nanmax(np.abs(x))
+                    np.testing.assert_allclose(y, x, rtol=0, atol=1e-9 * scale, err_msg=f"{name}.{column}")
+                else:
+                    assert a[column].equals(b[column]), f"{name}.{column}"

@@ -63,7 +63,7 @@ def calibrate(
     with_sta = settings.soft_tissue
     marker_sd = settings.marker_sd_mm / 1000.0
     offset_prior_m = tuple(v / 1000.0 for v in settings.offset_prior_mm)
-    length_prior, max_nfev = settings.length_prior, settings.max_nfev
+    length_prior, max_nfev, tolerance = settings.length_prior, settings.max_nfev, settings.tolerance
     sta_prior_m = settings.soft_tissue_prior_mm / 1000.0
     reference_sd = np.deg2rad(settings.reference_sd_deg)
     reference = np.array([], dtype=int) if reference is None else np.asarray(reference)
@@ -159,7 +159,7 @@ def calibrate(
     def solve(shared, blocks):
         # The loss turns from quadratic to linear around a marker misfit of 3 noise sd.
         solution = solve_blocks(
-            evaluate, shared, blocks, priors, lower, upper, loss_scale=3.0, max_evaluations=max_nfev
+            evaluate, shared, blocks, priors, lower, upper, loss_scale=3.0, max_evaluations=max_nfev, ftol=tolerance
         )
         return solution.shared, solution.blocks
 

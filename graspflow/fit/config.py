@@ -16,7 +16,12 @@ class CalibrationSettings(StrictModel):
 
     frames: int = Field(90, ge=5, description="calibration frames per subject")
     soft_tissue: bool = Field(True, description="estimate soft-tissue coefficients (off: ablation)")
-    max_nfev: PositiveInt = Field(150, description="evaluations of the misfits per solve, at most")
+    max_nfev: PositiveInt = Field(1000, description="evaluations of the misfits per solve, at most")
+    tolerance: PositiveFloat = Field(
+        1e-12,
+        description="a solve ends when a step lowers its cost by less than this fraction: near its minimum the "
+        "calibration converges slowly, and stopped at 1e-6 two BLAS kernels' calibrations differ by 0.05 mm",
+    )
     offset_prior_mm: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
         (5.0, 1.5, 1.5), description="prior sd of marker offsets along / across / above the bone"
     )

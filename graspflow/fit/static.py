@@ -61,7 +61,12 @@ def _calibrate_participant(points: np.ndarray, frames: int, max_nfev: int) -> tu
         free,
         rest,
         settings=CalibrationSettings(
-            frames=frames, soft_tissue=False, max_nfev=max_nfev, marker_sd_mm=3.0, offset_prior_mm=(5.0, 0.2, 0.2)
+            frames=frames,
+            soft_tissue=False,
+            max_nfev=max_nfev,
+            tolerance=1e-6,  # the bones of a participant's few hands: converged further, the fit takes twice as long
+            marker_sd_mm=3.0,
+            offset_prior_mm=(5.0, 0.2, 0.2),
         ),
     )
     model = calibration.apply(start)
