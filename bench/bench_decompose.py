@@ -1,4 +1,4 @@
-"""Decompose figures: NMF-SC at seed 003's size, and the whole Table 1 sweep (one core for the BLAS)."""
+"""Decompose figures: NMF-SC at the multimodal paper's size, and the whole Table 1 sweep (one core for the BLAS)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ ITERATIONS = 100
 
 
 def _cups():
-    """The lab's 413 cup grasps: 413 samples x 31,690 features, as in seed 003."""
+    """The lab's 413 cup grasps: 413 samples x 31,690 features, as in the multimodal paper."""
     frame, shapes = simulate_cups(CupsLab(), np.random.default_rng(0))
     return stack_modalities(frame, shapes, "balanced", (frame["split"] == "train").to_numpy())
 

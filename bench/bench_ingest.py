@@ -70,7 +70,7 @@ def ingest_qualisys() -> list[Figure]:
 @benchmark
 def artifact_markers_size() -> list[Figure]:
     """Bytes of a markers artifact (zstd + byte-stream-split) vs pandas.to_parquet defaults."""
-    n, m = 480_000, 25  # 1000 s at 480 Hz, the marker count of seed 000
+    n, m = 480_000, 25  # 1000 s at 480 Hz, the marker count of the eigenspaces paper
     xyz = (_smooth_markers(n, m, 480.0) / 1000.0).astype(np.float32)
     frame = pd.DataFrame({f"m{i:02d}_{a}": xyz[:, i, k] for i in range(m) for k, a in enumerate("xyz")})
     frame.insert(0, "frame", np.arange(n, dtype=np.int64))

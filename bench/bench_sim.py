@@ -116,7 +116,7 @@ def sim_trial() -> list[Figure]:
 
 @benchmark
 def sim_grid() -> list[Figure]:
-    """Seed 002's Table I grid with three jittered approaches: 5 hands x 8 objects x 4 modes x 3 samples."""
+    """The kinaesthetic paper's Table I grid, three jittered approaches each: 5 hands x 8 objects x 4 modes x 3."""
     from graspflow.config.executors import JoblibExecutor
     from graspflow.io.artifacts import read_table
     from graspflow.robot.hand import load_hand

@@ -39,7 +39,7 @@ def _kmeans_seconds(X: np.ndarray, clusters: int) -> float:
 
 @benchmark
 def eigenspaces_2280() -> list[Figure]:
-    """2280 postures x 24 joints: one subject of seed 000 (2 x 57 movements x 20 frames)."""
+    """2280 postures x 24 joints: one subject of the eigenspaces paper (2 x 57 movements x 20 frames)."""
     seconds, model, X = _timed_fit(2280)
     baseline = _kmeans_seconds(X, model.n_eigenspaces_)
     return [

@@ -28,13 +28,13 @@ fit:
 taxonomy:
   frames_per_movement: 20
   window: closing
-  joints: inner     # seed 000's 24 inner-hand DoFs: the fit's wrist angles are left out
+  joints: inner     # the eigenspaces paper's 24 inner-hand DoFs: the fit's wrist angles are left out
   truth: lab        # score the eigenspaces against the lab's grasp types and family dimensions
 decompose:
   methods: [pca, ica, nmf, nmfsc, kmeans]
   components: 5
-  postures: {selection: final, joints: inner}   # seed 001's hand joints, no wrist
-  keypoints: {selection: final}                 # seed 001 itself: the ContactPose hands' keypoint angles
+  postures: {selection: final, joints: inner}   # the contactpose paper's hand joints, no wrist
+  keypoints: {selection: final}                 # the contactpose paper itself: the ContactPose hands' keypoint angles
   temporal: {subject: icub, primitives: 3, clusters: 7}
   multimodal: {path: ../data/lab/cups/multimodal.parquet}
 map:
@@ -43,10 +43,10 @@ map:
   hands: [shadow, allegro, leap, icub, rbo3]
   methods: [joint, position, vector]
 simulate:
-  # seed 002 Table I: each hand grasps seed 002's eight objects, preshaped by the cuboid policy with
+  # the kinaesthetic paper's Table I: each hand grasps the kinaesthetic paper's eight objects, preshaped by the cuboid policy with
   # k = 3, 2, 1 primitives and by enveloping alone
   hands: [shadow, allegro, leap, icub, rbo3]
-  hand_objects: {rbo3: [banana, wooden_block, lemon]}   # seed 001 Fig. 7
+  hand_objects: {rbo3: [banana, wooden_block, lemon]}   # the contactpose paper's Fig. 7
   # the Allegro's and the iCub's k = 2 cuboid grasp at four frictions, three jittered approaches each
   sweeps: {hands: [allegro, icub], objects: [cuboid], friction: [0.3, 0.6, 0.9, 1.2]}
   executor: {kind: joblib, workers: 2}   # trials are independent: both cores (1.6x over one here)

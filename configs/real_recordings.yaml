@@ -17,7 +17,7 @@ fit:
   # Marker placement on this hand is unknown (no protocol): looser offset priors than the lab's.
   calibration: {frames: 40, offset_prior_mm: [10, 3, 3]}
 decompose:
-  methods: [pca, ica]             # seed 001 on the ContactPose hands (few: 3 grasps)
+  methods: [pca, ica]             # the contactpose paper on the ContactPose hands (few: 3 grasps)
   components: 3
   postures: {source: keypoint_angles}
-  temporal: {subject: icub, primitives: 3, clusters: 7}   # seed 002 on the iCub Grasp Dataset
+  temporal: {subject: icub, primitives: 3, clusters: 7}   # the kinaesthetic paper on the iCub Grasp Dataset

@@ -1,5 +1,6 @@
 """grasp-decompose: joint angles -> synergies (PCA, ICA, NMF, NMF-SC, k-means); robot demonstrations -> temporal
-synergies and a preshaping policy (seed 002); multimodal grasp samples -> seed 003's Tables 1 and 2."""
+synergies and a preshaping policy (the kinaesthetic paper); multimodal grasp samples -> the multimodal paper's
+Tables 1 and 2."""
 
 from __future__ import annotations
 
@@ -72,9 +73,11 @@ STAGE = Stage(
     run=run,
     figures=FIGURES,
     help=(
-        "Decompose joint angles into synergies: PCA and ICA (seed 001), NMF, NMF with sparseness constraints "
+        "Decompose joint angles into synergies: PCA and ICA (the contactpose paper), NMF, NMF with sparseness "
+        "constraints "
         "(Hoyer) and k-means prototypes; robot demonstrations into temporal synergies and a preshaping policy "
-        "(seed 002); multimodal grasp samples into seed 003's Tables 1 and 2. Reads <run_dir>/fit and ingest "
+        "(the kinaesthetic paper); multimodal grasp samples into the multimodal paper's Tables 1 and 2. Reads "
+        "<run_dir>/fit and ingest "
         "artifacts, writes <run_dir>/decompose/synergies, pca_variance, keypoint_* (the ContactPose keypoint "
         "angles as a second source), temporal_*, multimodal_table1/2 and figures."
     ),

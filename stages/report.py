@@ -77,7 +77,7 @@ STAGE = Stage(
     run=run,
     folder=lambda config: config.run_dir / "reports",
     help=(
-        "Write the report: one section per paper (seed 000 Multiple Eigenspaces, 001 ContactPose, 002 "
+        "Write the report: one section per paper (the eigenspaces paper Multiple Eigenspaces, 001 ContactPose, 002 "
         "Kinaesthetic, 003 Multimodal), the robot hands and the real recordings, each with the paper's numbers "
         "beside graspflow's, the config, the artifacts' sha256 and the figures. Reads the configured stages' "
         "artifacts; writes <run_dir>/reports/index.html (self-contained) and summary.md."

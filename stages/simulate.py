@@ -1,4 +1,5 @@
-"""grasp-simulate: robot hands grasp, lift and hold objects in MuJoCo; each grasp graded (seed 002 Table I)."""
+"""grasp-simulate: robot hands grasp, lift and hold objects in MuJoCo; each grasp graded (the kinaesthetic paper's
+Table I)."""
 
 from __future__ import annotations
 
@@ -61,7 +62,7 @@ def run(ctx: StageContext) -> StageResult:
             + (f"; {in_collision} started in collision (start_in_collision)" if in_collision else "")
         )
     columns = {
-        "grade": Column("", "seed 002 Table II scale: 0 not lifted, 1-4 by the weakest slip force"),
+        "grade": Column("", "the kinaesthetic paper's Table II scale: 0 not lifted, 1-4 by the weakest slip force"),
         "weakest_slip_n": Column("N", "the smallest of the six directions' slip forces"),
         "q1": Column("", "Ferrari-Canny Q1 of the hand-object contacts after enveloping"),
         "rise_m": Column("m", "how far the object rose with the hand's 10 cm lift"),
@@ -105,7 +106,8 @@ STAGE = Stage(
     run=run,
     figures=FIGURES,
     help=(
-        "Grasp trials in MuJoCo (seed 002 Table I): each hand approaches each object (from the side, or as "
+        "Grasp trials in MuJoCo (the kinaesthetic paper's Table I): each hand approaches each object (from the side, "
+        "or as "
         "simulate.approach says), preshapes by the iCub policy of map's robot_policies (k primitives), by the "
         "object's grasp type (robot_grasp_types, robot_postures) or not at all, closes by kinematic enveloping "
         "(Algorithm 1), lifts 10 cm and resists pulls in six directions; graded by the weakest slip force "

@@ -67,7 +67,8 @@ STAGE = Stage(
     run=run,
     figures=FIGURES,
     help=(
-        "Build a data-driven grasp taxonomy with Multiple Eigenspaces (seed 000, section 3): 20 postures per grasp "
+        "Build a data-driven grasp taxonomy with Multiple Eigenspaces (the eigenspaces paper, section 3): 20 postures "
+        "per grasp "
         "movement from <run_dir>/fit/joint_angles (or ingest's), eigenspaces per subject, each named after the "
         "nearest Cutkosky (1989) reference posture; writes <run_dir>/taxonomy/eigenspaces, eigenspace_basis, "
         "assignments, scores (k-means, GMM and PCA baselines) and figures."

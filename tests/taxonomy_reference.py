@@ -1,4 +1,4 @@
-"""Step-by-step reference implementations of the compiled growing (seed 000, 3.1.2.1), for the tests only:
+"""Step-by-step reference implementations of the compiled growing (the eigenspaces paper, 3.1.2.1), for the tests only:
 the candidates from a scan of every posture's delta, and one growing iteration at a time."""
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ BAD_CONFIGS = [
     ),
     ("ingest:\n  sorces: []\n", r"ingest\.sorces: unknown key 'sorces' \(hint: did you mean 'sources'\?\)"),
     ("reprot: {}\n", r"reprot: unknown key 'reprot' \(hint: did you mean 'report'\?\)"),
-    ("report:\n  sections: [seed004]\n", r"report\.sections\[0\]: .*'seed000'"),
+    ("report:\n  sections: [the_fifth_paper]\n", r"report\.sections\[0\]: .*'eigenspaces'"),
     ("simulate:\n  frictoin: 0.5\n", r"simulate\.frictoin: unknown key 'frictoin' \(hint: did you mean 'friction'\?\)"),
     ("taxonomy:\n  windw: closing\n", r"taxonomy\.windw: unknown key 'windw' \(hint: did you mean 'window'\?\)"),
     ("decompose:\n  methods: [pca, lda]\n", r"decompose\.methods\[1\]: .*'pca'"),

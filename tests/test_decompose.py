@@ -1,4 +1,5 @@
-"""Decompositions: PCA against numpy, Hoyer's NMF-SC, ICA ranking and limits, seed 002 temporal SVD, seed 003."""
+"""Decompositions: PCA against numpy, Hoyer's NMF-SC, ICA ranking and limits, the kinaesthetic paper's temporal SVD,
+the multimodal paper's tables."""
 
 from __future__ import annotations
 
@@ -107,7 +108,7 @@ def test_ica_ranks_by_kurtosis_and_keeps_reconstructions_inside_the_joint_limits
             assert np.all(posture >= lower - 1e-9) and np.all(posture <= upper + 1e-9)
 
 
-# --- seed 002 ------------------------------------------------------------------------------------------
+# --- the kinaesthetic paper ------------------------------------------------------------------------------------------
 def test_rmse_by_primitives_follows_eq_2():
     rng = np.random.default_rng(6)
     J = rng.normal(size=(9, 40))
@@ -132,12 +133,12 @@ def test_merged_policy_reproduces_demonstrations_of_one_movement():
     rng = np.random.default_rng(8)
     postures = rng.normal(size=(9, 2))
     matrices = []
-    for length in (96, 110, 125, 140, 156):  # seed 002's range of demonstration lengths
+    for length in (96, 110, 125, 140, 156):  # the kinaesthetic paper's range of demonstration lengths
         s = np.linspace(0, 1, length)
         modulation = np.column_stack([np.sin(np.pi * s / 2), s**2])
         matrices.append(postures @ (modulation.T * [[30.0], [10.0]]) + rng.normal(0, 0.2, (9, length)))
     policy, samples, owner = merge_demonstrations(matrices, 2, tuple(f"j{i}" for i in range(9)), clusters=7)
-    assert policy.milestones_t.shape == (7, 2)  # 7 milestones per primitive (seed 002's K)
+    assert policy.milestones_t.shape == (7, 2)  # 7 milestones per primitive (the kinaesthetic paper's K)
     assert np.all(policy.milestones_t >= 0) and np.all(policy.milestones_t <= 1)
     assert np.all(np.diff(policy.milestones_t, axis=0) > 0)
     t = np.linspace(0, 1, 156)
@@ -158,14 +159,14 @@ def test_temporal_table_on_the_real_icub_recordings(shared_data):
         worst.append(rmse_by_primitives(J).max(axis=1))
     scale = max(np.abs(J).max() for J in matrices)
     worst = np.array(worst).max(axis=0) / scale * 100
-    # seed 002 on its cuboid: at most 11.6 % with 2 primitives and 9.5 % with 3; the public recordings are
+    # the kinaesthetic paper on its cuboid: at most 11.6 % with 2 primitives and 9.5 % with 3; the public recordings are
     # shorter (a few to two dozen slices after contact trimming), so the SVD has less to explain
     assert worst[1] < 11.6 and worst[2] < 9.5 and worst[0] > worst[1] > worst[2]
     policy, _, _ = merge_demonstrations(matrices, 3, tuple(range(9)), clusters=7)
     assert policy.trajectory(np.linspace(0, 1, 50)).shape == (50, 9)
 
 
-# --- seed 003 ----------------------------------------------------------------------------------------
+# --- the multimodal paper ----------------------------------------------------------------------------------------
 def _cups_like(rng, n=90):
     """A low-rank multimodal table whose modalities share hidden factors (objects split 2:1)."""
     factors = np.abs(rng.normal(size=(n, 4)))

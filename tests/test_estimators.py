@@ -15,11 +15,11 @@ from graspflow.lab.postures import closing_postures
 from graspflow.taxonomy.eigenspaces import MultipleEigenspaces
 
 # check_clustering asks for Gaussian blobs to come back as clusters. Multiple Eigenspaces models
-# movements as linear spaces of dimension >= 1 and drops the order-0 eigenspaces (seed 000, 3.3.3),
+# movements as linear spaces of dimension >= 1 and drops the order-0 eigenspaces (the eigenspaces paper, 3.3.3),
 # so isotropic blobs are left in no eigenspace (label -1): the method does not claim to find them.
 SKIPPED = {
     "MultipleEigenspaces": {
-        "check_clustering": "blobs are order-0 eigenspaces, which seed 000 3.3.3 discards (label -1)",
+        "check_clustering": "blobs are order-0 eigenspaces, which the eigenspaces paper 3.3.3 discards (label -1)",
     }
 }
 

@@ -179,7 +179,7 @@ decompose: {{methods: [pca, ica], components: 3, postures: {{source: keypoint_an
     keypoints = read_table(out / "keypoint_angles.parquet")
     assert len(keypoints) == 5
     assert (keypoints["residual_rms_m"] < 0.005).all()  # <= 5 mm per ContactPose hand
-    # seed 001's synergies on the fitted hands, over exactly contactpose23 (the fit holds the thumb rotation)
+    # the contactpose paper's synergies on the fitted hands, over contactpose23 (the fit holds the thumb rotation)
     synergies = tmp_path / "run" / "decompose" / "synergies.parquet"
     assert read_provenance(synergies)["extra"]["joints"] == list(CONTACTPOSE23)
     X = keypoints[list(CONTACTPOSE23)].to_numpy()
@@ -204,7 +204,7 @@ decompose: {{methods: [pca, ica], components: 3, postures: {{source: keypoint_an
 
 
 def test_temporal_synergies_of_the_real_icub_recordings(shared_data, tmp_path, runner):
-    """Seed 002 on the iCub Grasp Dataset's book grasps through ingest and grasp-decompose."""
+    """The kinaesthetic paper on the iCub Grasp Dataset's book grasps through ingest and grasp-decompose."""
     config = tmp_path / "icub.yaml"
     config.write_text(f"""
 run_dir: {tmp_path / "run"}
@@ -221,7 +221,7 @@ decompose:
     rmse = read_table(out / "temporal_rmse.parquet")
     assert rmse.trial.nunique() == 20 and set(rmse.primitives) == set(range(1, 10))
     worst = rmse.groupby("primitives").rmse_percent.max()
-    # seed 002 (its cuboid): 11.6 % with 2 primitives, 9.5 % with 3; these shorter recordings need less
+    # the kinaesthetic paper (its cuboid): 11.6 % with 2 primitives, 9.5 % with 3; these shorter recordings need less
     assert worst[2] < 11.6 and worst[3] < 9.5 and worst[1] > worst[2] > worst[3]
     policy = read_table(out / "temporal_policy.parquet")
     assert len(policy) == 100 and set(policy.object) == {"book"}

@@ -203,7 +203,15 @@ def test_every_section_figure_and_number_traces_back_to_the_artifacts(report_run
     html = (run_dir / "reports" / "index.html").read_text()
     summary = (run_dir / "reports" / "summary.md").read_text()
     page = parse(html)
-    assert page.sections == ["seed000", "seed001", "seed002", "seed003", "robots", "real", "environment"]
+    assert page.sections == [
+        "eigenspaces",
+        "contactpose",
+        "kinaesthetic",
+        "multimodal",
+        "robots",
+        "real",
+        "environment",
+    ]
     for words in ("Multiple Eigenspaces", "ContactPose", "Kinaesthetic", "Multimodal", "real recordings"):
         assert words in html and words in summary
     # every stage of the run, with its wall time, in the command's output and the environment block
@@ -239,9 +247,9 @@ def test_every_section_figure_and_number_traces_back_to_the_artifacts(report_run
             assert str(run_dir / stage_relative[0] / stage_relative[1]) in declared, stage_relative
     # no network reference outside plain-text citations (there are none)
     assert not re.search(r"https?://", html)
-    # the papers' numbers sit beside ours: seed 001's PC1 share and seed 003's Table 1 are there
-    assert any(c.get("data-paper") == "seed001_variance/0" for c in page.cells)
-    assert sum(c.get("data-paper", "").startswith("seed003_table1") for c in page.cells) >= 2 * 24
+    # the papers' numbers sit beside ours: the contactpose paper's PC1 share, the multimodal paper's Table 1
+    assert any(c.get("data-paper") == "contactpose_variance/0" for c in page.cells)
+    assert sum(c.get("data-paper", "").startswith("multimodal_table1") for c in page.cells) >= 2 * 24
 
 
 def test_a_second_run_reruns_nothing(report_run):
@@ -267,9 +275,9 @@ def test_a_missing_artifact_names_its_stage_and_leaves_the_other_sections_alone(
 
     before = sections((root / "run" / "reports" / "index.html").read_text())
     after = sections((copy / "reports" / "index.html").read_text())
-    assert "decompose/multimodal_table1.parquet is missing: run the decompose stage" in after["seed003"]
-    assert "Table 1a" not in after["seed003"] and "Table 2 (AM" in after["seed003"]
-    for name in ("seed000", "seed001", "seed002", "robots", "real"):
+    assert "decompose/multimodal_table1.parquet is missing: run the decompose stage" in after["multimodal"]
+    assert "Table 1a" not in after["multimodal"] and "Table 2 (AM" in after["multimodal"]
+    for name in ("eigenspaces", "contactpose", "kinaesthetic", "robots", "real"):
         assert after[name] == before[name], name
 
 
@@ -299,12 +307,12 @@ def test_the_packaged_paper_values_match_the_stage_declarations_and_decompose_s_
 
     declared = {name: stage.writes.tables for name, stage in PIPELINE.stages.items()}
     entries = load_paper_values(declared=declared)
-    assert {e.seed for e in entries.values()} == {"000", "001", "002", "003"}
+    assert {e.paper for e in entries.values()} == {"eigenspaces", "contactpose", "kinaesthetic", "multimodal"}
     root, _, _ = report_run
-    # seed 003's numbers are also carried by decompose's tables (its paper_ columns): the same numbers
+    # the multimodal paper's numbers are also carried by decompose's tables (its paper_ columns): the same numbers
     table1 = pd.read_parquet(root / "run" / "decompose" / "multimodal_table1.parquet")
     for split in ("train", "test"):
-        for value in entries[f"seed003_table1_{split}"].values:
+        for value in entries[f"multimodal_table1_{split}"].values:
             row = table1[(table1.method == value.ours.where["method"]) & (table1.components == "all")]
             if value.ours.where["components"] == "all" and len(row):
                 assert row[f"paper_nmse_{split}"].iloc[0] * 1000 == pytest.approx(value.value)

@@ -163,7 +163,7 @@ def test_the_allegro_envelops_and_lifts_the_cuboid(menagerie_root):
     rotation, origin = side_approach(allegro, CUBOID)
     result = run_trial(build_scene(allegro, CUBOID, rotation, origin), allegro, allegro.rest, TrialSettings())
     assert result.enveloping.success and result.enveloping.stationary >= result.enveloping.needed
-    assert result.enveloping.needed == 8  # P >= ceil(6/9 x 11 flexion servos), seed 002's 6 of 9
+    assert result.enveloping.needed == 8  # P >= ceil(6/9 x 11 flexion servos), the kinaesthetic paper's 6 of 9
     assert result.lifted and result.grade >= 2 and result.contacts >= 3
     assert 5.0 < result.weakest_n < 100.0 and result.q1 > 0
     settings, dt = TrialSettings(), 0.002

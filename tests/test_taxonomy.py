@@ -1,4 +1,5 @@
-"""Multiple Eigenspaces (seed 000, section 3): each step pinned on small cases, the paper's toy case, the lab."""
+"""Multiple Eigenspaces (the eigenspaces paper, section 3): each step pinned on small cases, the paper's toy
+case, the lab."""
 
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ LIMITS = Thresholds(sigma=SIGMA, delta=2.0 * SIGMA, rho_upgrade=1.2 * SIGMA, rho
 
 
 def two_lines(seed: int = 0, noise: float = 0.01):
-    """Seed 000 Fig. 2: data on two 1-D lines in 2-D, sampled as 20-point 'movements'."""
+    """The eigenspaces paper's Fig. 2: data on two 1-D lines in 2-D, sampled as 20-point 'movements'."""
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, 1.0, 20)
     parts, truth = [], []

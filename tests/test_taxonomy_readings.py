@@ -1,4 +1,4 @@
-"""The readings Multiple Eigenspaces takes where seed 000 leaves room, each against the paper's reading
+"""The readings Multiple Eigenspaces takes where the eigenspaces paper leaves room, each against the paper's reading
 on data where the difference matters: grasps that overlap and share one synergy subspace as in real
 glove recordings (``tests/taxonomy_synthetic.py``), and the real iCub Grasp Dataset."""
 

@@ -1,1 +1,2 @@
-"""Synergies: PCA, ICA, NMF, sparse NMF, k-means, temporal SVD, multimodal decomposition (seeds 001-003)."""
+"""Synergies: PCA, ICA, NMF, sparse NMF, k-means, temporal SVD, multimodal decomposition (the contactpose,
+kinaesthetic and multimodal papers)."""

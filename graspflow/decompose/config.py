@@ -19,7 +19,8 @@ class PostureSelection(StrictModel):
         "auto", description="joint_angles (fit's, or ingest's without a fit stage), or fit's keypoint_angles"
     )
     selection: Literal["final", "movement", "all"] = Field(
-        "final", description="final posture of each grasp, N frames per grasp movement (seed 000), or all frames"
+        "final",
+        description="final posture of each grasp, N frames per grasp movement (the eigenspaces paper), or all frames",
     )
     frames_per_movement: PositiveInt = 20
     exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
@@ -29,13 +30,13 @@ class PostureSelection(StrictModel):
 
 
 class KeypointPostures(PostureSelection):
-    """Seed 001's postures: fit's keypoint_angles (ContactPose), decomposed beside the main posture source."""
+    """The contactpose paper's postures: fit's keypoint_angles, decomposed beside the main posture source."""
 
     source: Literal["keypoint_angles"] = "keypoint_angles"
 
 
 class TemporalConfig(StrictModel):
-    """Seed 002 on robot demonstrations ingested as joint_angles + tactile."""
+    """The kinaesthetic paper on robot demonstrations ingested as joint_angles + tactile."""
 
     subject: str = Field("icub", description="the subject id of the demonstrations in the ingest tables")
     joints: JointChoice = Field("all", description=JOINTS_HELP)
@@ -43,12 +44,14 @@ class TemporalConfig(StrictModel):
     savgol_order: PositiveInt = 3
     savgol_frame: PositiveInt = 9
     primitives: PositiveInt = Field(3, description="primitives of the merged preshaping policy")
-    clusters: PositiveInt | None = Field(7, description="K-Means milestones (seed 002: 7); null: from the longest")
+    clusters: PositiveInt | None = Field(
+        7, description="K-Means milestones (the kinaesthetic paper: 7); null: from the longest"
+    )
     policy_samples: PositiveInt = 100
 
 
 class MultimodalConfig(StrictModel):
-    """Seed 003 on a multimodal table (the lab's cups, or a file of the same columns)."""
+    """The multimodal paper on a multimodal table (the lab's cups, or a file of the same columns)."""
 
     path: ExistingFile
     methods: list[Literal["kmeans", "pca", "nmf", "nmfsc"]] = Field(["kmeans", "pca", "nmf", "nmfsc"])
@@ -68,7 +71,7 @@ class DecomposeConfig(StrictModel):
     postures: PostureSelection = PostureSelection()
     keypoints: KeypointPostures | None = Field(
         None,
-        description="a second decomposition, of fit's keypoint_angles (seed 001), written as keypoint_synergies "
+        description="a second decomposition, of fit's keypoint_angles (the contactpose paper), as keypoint_synergies "
         "and keypoint_pca_variance",
     )
     temporal: TemporalConfig | None = None

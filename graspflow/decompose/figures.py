@@ -1,4 +1,5 @@
-"""Figures of the decompose stage (seed 001 Figs. 2-5, seed 002 Figs. 3 and 5, seed 003 Table 1 as bars).
+"""Figures of the decompose stage (the contactpose paper's Figs. 2-5, the kinaesthetic paper's Figs. 3 and 5, the
+multimodal paper's Table 1 as bars).
 
 Every figure is drawn from the stage's tables alone (``synergies``, ``pca_variance``, ``temporal_*``,
 ``multimodal_table1``), so it can be redrawn from the artifacts. Per-subject tables show their first subject.
@@ -23,7 +24,7 @@ def _first_subject(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def cumulative_variance(pca_variance: pd.DataFrame):
-    """Seed 001 Fig. 2: cumulative variance explained against the number of PCs."""
+    """The contactpose paper's Fig. 2: cumulative variance explained against the number of PCs."""
     plt = pyplot()
     table = _first_subject(pca_variance)
     pcs = table["component"].to_numpy()
@@ -39,7 +40,7 @@ def cumulative_variance(pca_variance: pd.DataFrame):
 
 
 def posture_strips(synergies: pd.DataFrame, method: str, components: int = 2, steps: int = 5):
-    """Seed 001 Figs. 3-5: mean + c * component for c across each component's coefficient range."""
+    """The contactpose paper's Figs. 3-5: mean + c * component for c across each component's coefficient range."""
     rows = _first_subject(synergies[synergies["method"] == method])
     if rows.empty:
         return None
@@ -60,7 +61,8 @@ def posture_strips(synergies: pd.DataFrame, method: str, components: int = 2, st
 
 
 def rmse_heatmap(rmse: pd.DataFrame):
-    """Seed 002 Fig. 3a: RMSE (% of the largest joint value) per joint and number of primitives (max over trials)."""
+    """The kinaesthetic paper's Fig. 3a: RMSE (% of the largest joint value) per joint and number of
+    primitives (max over trials)."""
     plt = pyplot()
     joints = list(dict.fromkeys(rmse["joint"]))
     table = rmse.pivot_table(index="primitives", columns="joint", values="rmse_percent", aggfunc="max")[joints]
@@ -80,7 +82,8 @@ def rmse_heatmap(rmse: pd.DataFrame):
 
 
 def policy_splines(modulation: pd.DataFrame, milestones: pd.DataFrame):
-    """Seed 002 Fig. 5: modulation samples of every demonstration, K-Means milestones and the cubic splines,
+    """The kinaesthetic paper's Fig. 5: modulation samples of every demonstration, K-Means milestones and the
+    cubic splines,
     for the object with the most demonstrations."""
     plt = pyplot()
     counts = modulation.groupby("object")["demonstration"].nunique()

@@ -1,4 +1,4 @@
-"""Multimodal decomposition and prediction of missing modalities (seed 003, sections 3.3 and 3.4).
+"""Multimodal decomposition and prediction of missing modalities (the multimodal paper, sections 3.3 and 3.4).
 
 Each grasp sample is one vector: depth image, object silhouette, contact areas, the 27 hand markers
 and the grasp type's one-hot code, each modality multiplied by a weight. Decompositions learned on the
@@ -16,7 +16,7 @@ import pandas as pd
 from graspflow.errors import InputError
 
 MODALITIES = ("depth", "silhouette", "contact", "markers", "grasp_onehot")
-MEASURED = ("depth", "silhouette", "grasp_onehot")  # seed 003, 3.4: what a robot sees and is told
+MEASURED = ("depth", "silhouette", "grasp_onehot")  # the multimodal paper, 3.4: what a robot sees and is told
 FINGERTIP_MARKERS = ("thumb_nail", "index_nail", "middle_nail", "ring_nail", "little_nail")
 
 
@@ -69,12 +69,12 @@ def stack_modalities(
 
 
 def nmse(X: np.ndarray, R: np.ndarray) -> float:
-    """Seed 003 Eq. 1: mean over samples of ||x - r||^2 / ||x||^2."""
+    """The multimodal paper's Eq. 1: mean over samples of ||x - r||^2 / ||x||^2."""
     return float(np.mean(np.sum((X - R) ** 2, axis=1) / np.maximum(np.sum(X**2, axis=1), 1e-300)))
 
 
 class _Method:
-    """One decomposition of seed 003 behind a common face: fit, encode (from some columns), reconstruct."""
+    """One decomposition of the multimodal paper behind a common face: fit, encode (from some columns), reconstruct."""
 
     def __init__(self, name: str, components: int, seed: int, max_iter: int, sparseness: float):
         self.name, self.k, self.seed, self.max_iter, self.sparseness = name, components, seed, max_iter, sparseness
@@ -119,7 +119,7 @@ class _Method:
             return np.eye(len(basis))[np.argmin(_distances(part, basis), axis=1)]
         if self.name == "pca":  # least squares in the measured coordinates (exact projection with all)
             return np.linalg.lstsq(basis.T, (part - mean).T, rcond=None)[0].T
-        return nonnegative_encodings(part, basis)  # non-negative least squares (seed 003, 3.4)
+        return nonnegative_encodings(part, basis)  # non-negative least squares (the multimodal paper, 3.4)
 
     def reconstruct(self, H: np.ndarray) -> np.ndarray:
         return self.mean + H @ self.basis
@@ -192,7 +192,7 @@ def sweep(
     return pd.DataFrame(table1), pd.DataFrame(table2)
 
 
-# Seed 003's Tables 1 and 2 (NMSE x 1e3), for the report to set beside ours.
+# The multimodal paper's Tables 1 and 2 (NMSE x 1e3), for the report to set beside ours.
 PAPER_TABLE1 = {
     "train": {
         "kmeans": [75.7, 49.4, 31.7, 18.3, 10.8, 0.0],

@@ -1,4 +1,5 @@
-"""Non-negative matrix factorisation with sparseness constraints (Hoyer 2004, JMLR 5:1457-1469), as used by seed 003.
+"""Non-negative matrix factorisation with sparseness constraints (Hoyer 2004, JMLR 5:1457-1469), as the multimodal
+paper uses it.
 
 Hoyer's sparseness of a vector x of n entries: (sqrt(n) - |x|_1 / |x|_2) / (sqrt(n) - 1), 0 for a vector
 with all entries equal, 1 for a single non-zero entry. NMF-SC factorises V (samples x features here,

@@ -1,5 +1,5 @@
 """The decompose stage's work: postures -> synergies per method; demonstrations -> temporal synergies;
-multimodal samples -> seed 003's Tables 1 and 2."""
+multimodal samples -> the multimodal paper's Tables 1 and 2."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def select_postures(angles: pd.DataFrame, trials: pd.DataFrame | None, cfg: Deco
         keep = trials[~trials["label"].isin(selection.exclude_labels)][["subject", "session", "trial"]]
         angles = angles.merge(keep, on=["subject", "session", "trial"])
     if selection.source == "keypoint_angles":
-        # The keypoint fit holds the thumb CMC rotation at its mean (seed 001): contactpose23 is what it measures.
+        # The keypoint fit holds the thumb CMC rotation at its mean (the contactpose paper): it measures contactpose23.
         angles = angles.drop(columns=[c for c in angles.columns if c in GABICCINI26 and c not in CONTACTPOSE23])
     chosen = choose_joints(angles, selection.joints, "decompose")
     joints = chosen.joints
@@ -215,7 +215,8 @@ def temporal_synergies(
     seed: int,
     trials: pd.DataFrame | None = None,
 ) -> DecomposeResult:
-    """Seed 002 per demonstration (RMSE by k) and merged per object (one preshaping policy each, as seed 002
+    """The kinaesthetic paper per demonstration (RMSE by k) and merged per object (one preshaping policy each, as
+    the kinaesthetic paper
     merges its eight demonstrations of the cuboid) for the subject ``cfg.subject``, on the joints it records."""
     demos = angles[angles["subject"] == cfg.subject]
     if demos.empty:
@@ -280,7 +281,7 @@ def temporal_synergies(
         f"temporal ({cfg.subject}): {len(matrices)} demonstrations of {min(J.shape[1] for J in matrices)}-"
         f"{max(J.shape[1] for J in matrices)} samples; max RMSE "
         + ", ".join(f"{worst[k]:.1f} % with {k}" for k in (1, 2, 3) if k in worst)
-        + " primitives (seed 002: 11.6 % with 2, 9.5 % with 3); trimmed "
+        + " primitives (the kinaesthetic paper: 11.6 % with 2, 9.5 % with 3); trimmed "
         + ", ".join(f"{how} ({n})" for how, n in trimmed.items() if n)
     )
     t = np.linspace(0.0, 1.0, cfg.policy_samples)
@@ -322,7 +323,9 @@ def temporal_synergies(
             "temporal_rmse": Table(
                 rmse,
                 {
-                    "rmse_deg": Column("deg", "seed 002 Eq. 2 for this joint, demonstration and number of primitives"),
+                    "rmse_deg": Column(
+                        "deg", "the kinaesthetic paper's Eq. 2 for this joint, demonstration and number of primitives"
+                    ),
                     "rmse_percent": Column("%", "rmse_deg over the largest joint value of all demonstrations"),
                 },
             ),
@@ -384,14 +387,16 @@ def multimodal_tables(frame: pd.DataFrame, shapes: dict, cfg: MultimodalConfig, 
     result.tables["multimodal_table1"] = Table(
         table1,
         {
-            "nmse_train": Column("", "seed 003 Eq. 1 on the training objects (encodings from all modalities)"),
-            "nmse_test": Column("", "seed 003 Eq. 1 on the held-out objects"),
-            "paper_nmse_train": Column("", "seed 003 Table 1a (its cups, its split)"),
-            "paper_nmse_test": Column("", "seed 003 Table 1b"),
+            "nmse_train": Column(
+                "", "the multimodal paper's Eq. 1 on the training objects (encodings from all modalities)"
+            ),
+            "nmse_test": Column("", "the multimodal paper's Eq. 1 on the held-out objects"),
+            "paper_nmse_train": Column("", "the multimodal paper's Table 1a (its cups, its split)"),
+            "paper_nmse_test": Column("", "the multimodal paper's Table 1b"),
         },
     )
     if len(table2):
-        # Seed 003 Table 2 beside ours: (AM, MM, E_m, E_t) at 150 and 250 components.
+        # The multimodal paper's Table 2 beside ours: (AM, MM, E_m, E_t) at 150 and 250 components.
         for split in ("train", "test"):
             for offset, name in enumerate(("nmse_all", "nmse_measured", "contact_error_px", "fingertip_error_mm")):
                 paper = []

@@ -1,4 +1,4 @@
-"""Postural synergies of joint-angle postures: PCA and ICA (seed 001), NMF, NMF-SC and k-means prototypes.
+"""Postural synergies of joint-angle postures: PCA and ICA (the contactpose paper), NMF, NMF-SC and k-means prototypes.
 
 Each function takes postures X (n_postures, n_joints) in radians and returns a :class:`Synergies`:
 components in joint space, per-posture scores, and what the method says about its components.
@@ -34,9 +34,10 @@ class Synergies:
 
 
 def pca_synergies(X: np.ndarray, k: int) -> Synergies:
-    """PCA as seed 001 section III-C: components, variance explained, and the coefficient range of each PC.
+    """PCA as the contactpose paper's section III-C: components, variance explained, and each PC's coefficient
+    range.
 
-    Seed 001: "the range of the coefficients is determined by the covariance between the original data
+    The contactpose paper: "the range of the coefficients is determined by the covariance between the original data
     and the unit-scaled components" -- the covariance of the data with a unit-length PC is the PC's
     standard deviation, so coefficients span +-2 sd (95 % of the postures along it).
     """
@@ -66,7 +67,7 @@ def pca_synergies(X: np.ndarray, k: int) -> Synergies:
 
 
 def ica_synergies(X: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, seed: int = 0) -> Synergies:
-    """FastICA (seed 001 section III-D) with what that paper left to future work:
+    """FastICA (the contactpose paper's section III-D) with what that paper left to future work:
 
     - components ranked by the excess kurtosis of their sources (heavy tails first), not by hand;
     - each component's sign fixed so that its source is positively skewed, and its coefficient range the
@@ -113,8 +114,8 @@ def _limit_range(mean, component, lower, upper, observed) -> np.ndarray:
 
 
 def nonnegative_shift(X: np.ndarray, lower: np.ndarray) -> np.ndarray:
-    """Angles made non-negative for NMF by measuring each from its joint's lower anatomical limit (seed 001
-    Table I); a posture fitted slightly outside a limit is clipped at zero."""
+    """Angles made non-negative for NMF by measuring each from its joint's lower anatomical limit (the contactpose
+    paper's Table I); a posture fitted slightly outside a limit is clipped at zero."""
     return np.maximum(X - lower, 0.0)
 
 
@@ -138,7 +139,8 @@ def nmf_synergies(X: np.ndarray, k: int, lower: np.ndarray, seed: int = 0, spars
 
 
 def kmeans_prototypes(X: np.ndarray, k: int, seed: int = 0) -> Synergies:
-    """k-means prototypes as a decomposition (seed 003): each posture is encoded one-hot by its nearest centroid."""
+    """k-means prototypes as a decomposition (the multimodal paper): each posture encoded one-hot by its nearest
+    centroid."""
     model = KMeans(n_clusters=min(k, len(X)), n_init=10, random_state=seed).fit(X)
     scores = np.eye(model.n_clusters)[model.labels_]
     return Synergies(

@@ -1,4 +1,4 @@
-"""Temporal synergies of kinaesthetic demonstrations (seed 002, section II-B).
+"""Temporal synergies of kinaesthetic demonstrations (the kinaesthetic paper, section II-B).
 
 Per demonstration: drop the stationary samples before the first and after the last fingertip contact,
 smooth each joint with a 3rd-order Savitzky-Golay filter of frame 9, and decompose the N x M joint
@@ -85,7 +85,7 @@ def merge_demonstrations(
     """SVD of the concatenated demonstrations, K-Means milestones of the modulation vectors, cubic splines.
 
     Each sample of each demonstration becomes a point (normalised time, v_i) for each common primitive i;
-    K-Means finds ``clusters`` centroids of these points per primitive (default 7, seed 002's choice from
+    K-Means finds ``clusters`` centroids of these points per primitive (default 7, the kinaesthetic paper's choice from
     its longest demonstration; ``None`` takes the longest demonstration's length / 20).
     Returns the policy, the modulation samples and their demonstration index (for the figure).
     """
@@ -102,7 +102,8 @@ def merge_demonstrations(
     t, v, owner = np.concatenate(times), np.vstack(values), np.concatenate(owner)
     if clusters is None:
         clusters = max(4, max(M.shape[1] for M in matrices) // 20)
-    # Each primitive's samples (t, v_i) are clustered on their own (seed 002 Fig. 5). Time is weighted so
+    # Each primitive's samples (t, v_i) are clustered on their own (the kinaesthetic paper's Fig. 5). Time is weighted
+    # so
     # that the clusters are stretches of the movement: a centroid then averages the demonstrations over
     # one stretch, instead of following one demonstration's level and then another's.
     mt, mv = np.empty((clusters, k)), np.empty((clusters, k))

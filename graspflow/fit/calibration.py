@@ -1,4 +1,4 @@
-"""Subject calibration (seed 000, section 2: "a calibration phase estimates the geometric parameters
+"""Subject calibration (the eigenspaces paper, section 2: "a calibration phase estimates the geometric parameters
 of the specific subject hand ... mainly bone lengths and position of the markers with respect to
 bones"), plus the soft-tissue coefficients of the markers near joints.
 

@@ -1,4 +1,4 @@
-"""Extended Kalman filter over a whole movement, compiled with numba (seed 000, section 2).
+"""Extended Kalman filter over a whole movement, compiled with numba (the eigenspaces paper, section 2).
 
 State ``x = [q, q']``: the free joint angles (and palm pose coordinates) and their velocities,
 constant-velocity motion with white acceleration noise. Measurement: the 3-D positions of the markers

@@ -1,6 +1,6 @@
-"""Static fits of hand keypoints (ContactPose, OpenPose 21) to the ``contactpose23`` model (seed 001).
+"""Static fits of hand keypoints (ContactPose, OpenPose 21) to the ``contactpose23`` model (the contactpose paper).
 
-Seed 001 turns each grasp's 21 keypoints into 23 angles; the thumb base and the finger bases are
+The contactpose paper turns each grasp's 21 keypoints into 23 angles; the thumb base and the finger bases are
 "calculated as mean over all the hand shapes of all participants". Here the digit bases (MCP and CMC
 positions, the thumb base orientation) and bone lengths are calibrated per participant over all of
 their grasps, the thumb CMC rotation (not one of the 23) is held at its mean over all hands (found in
@@ -118,7 +118,9 @@ def fit_keypoints(
     angles = pd.DataFrame(angle_rows)
     residuals = pd.DataFrame(residual_rows)
     columns = {j: Column("rad", "fitted joint angle (contactpose23)") for j in CONTACTPOSE23}
-    columns["thumb_cmc_rot"] = Column("rad", "thumb CMC rotation held at its mean over all hands (seed 001)")
+    columns["thumb_cmc_rot"] = Column(
+        "rad", "thumb CMC rotation held at its mean over all hands (the contactpose paper)"
+    )
     columns["residual_rms_m"] = Column("m", "RMS keypoint residual of this hand")
     summary = [
         f"{len(angles)} hands of {keypoints['subject'].nunique()} participants fitted to contactpose23: "

@@ -1,4 +1,4 @@
-"""Identification of one trial's movement with the EKF (seed 000: "keeping constant the calibration
+"""Identification of one trial's movement with the EKF (the eigenspaces paper: "keeping constant the calibration
 data, an identification with an Extended Kalman Filter is performed on the whole movement data"),
 with re-initialisation after a divergence and an optional Rauch-Tung-Striebel smoother."""
 

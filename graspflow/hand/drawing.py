@@ -50,7 +50,7 @@ def draw_hand(
 
 
 def posture_strip(fig, row: int, n_rows: int, postures: np.ndarray, labels: list[str], joint_names=GABICCINI26):
-    """One row of hand pictures, e.g. mean - c*PC ... mean + c*PC (seed 001 Figs. 3 and 4)."""
+    """One row of hand pictures, e.g. mean - c*PC ... mean + c*PC (the contactpose paper's Figs. 3 and 4)."""
     points = hand_keypoints(postures, joint_names)
     for col, (p, label) in enumerate(zip(points, labels, strict=True)):
         ax = fig.add_subplot(n_rows, len(points), row * len(points) + col + 1, projection="3d")

@@ -5,7 +5,7 @@ Joint names follow ``<digit>_<joint>_<motion>`` (DESIGN.md, "Hand models and joi
 
 from __future__ import annotations
 
-# gabiccini26 (seed 000, section 2): 2 wrist + 24 inner-hand DoFs.
+# gabiccini26 (the eigenspaces paper, section 2): 2 wrist + 24 inner-hand DoFs.
 WRIST_JOINTS: tuple[str, ...] = ("wrist_flex", "wrist_dev")
 THUMB_JOINTS: tuple[str, ...] = (
     "thumb_cmc_flex",
@@ -32,10 +32,10 @@ INNER_HAND_JOINTS: tuple[str, ...] = (
 )
 GABICCINI26: tuple[str, ...] = WRIST_JOINTS + INNER_HAND_JOINTS
 
-# contactpose23 (seed 001): the 26 above without the wrist and without the thumb CMC rotation.
+# contactpose23 (the contactpose paper): the 26 above without the wrist and without the thumb CMC rotation.
 CONTACTPOSE23: tuple[str, ...] = tuple(j for j in INNER_HAND_JOINTS if j != "thumb_cmc_rot")
 
-# The 9 encoders of the iCub hand (joints 7-15 of the arm chain, seed 002 section II and the
+# The 9 encoders of the iCub hand (joints 7-15 of the arm chain, the kinaesthetic paper's section II and the
 # iCub Grasp Dataset README), in file order. Distal encoders drive coupled PIP+DIP (+IP) tendons and
 # the last one drives ring and little finger together.
 ICUB9: tuple[str, ...] = (

@@ -1,9 +1,9 @@
 """Anatomical joint limits of the human hand, the data behind the ``gabiccini26`` joint set
 (:mod:`graspflow.hand.joint_sets`), shared by the lab, the fit and the decompositions.
 
-Sources: seed 001 Table I for the four fingers (MCP abduction -15..15 deg, MCP flexion 0..90,
+Sources: the contactpose paper's Table I for the four fingers (MCP abduction -15..15 deg, MCP flexion 0..90,
 PIP 0..90, DIP 0..110) and its text for the thumb (CMC flexion and abduction and IP flexion 0..90,
-MCP like the fingers). Joints that seed 001 does not model take ranges from the hand-biomechanics
+MCP like the fingers). Joints that the contactpose paper does not model take ranges from the hand-biomechanics
 literature (wrist flexion/extension and deviation; ring and little CMC flexion that arches the palm;
 thumb CMC axial rotation). Sign conventions are in docs/hand_conventions.md.
 """
@@ -31,7 +31,7 @@ LIMITS_DEG: dict[str, tuple[float, float]] = {
     "wrist_dev": (-20.0, 35.0),  # radial negative, ulnar positive
     "thumb_cmc_flex": (0.0, 90.0),
     "thumb_cmc_abd": (0.0, 90.0),
-    "thumb_cmc_rot": (-20.0, 60.0),  # axial rotation (pronation positive), not in seed 001
+    "thumb_cmc_rot": (-20.0, 60.0),  # axial rotation (pronation positive), not in the contactpose paper
     "thumb_mcp_flex": (0.0, 90.0),
     "thumb_mcp_abd": (-15.0, 15.0),
     "thumb_ip_flex": (0.0, 90.0),

@@ -1,9 +1,9 @@
 """The fit stage's hand model: a 32-joint tree (6 palm-pose + 26 ``gabiccini26`` joints) with
 subject geometry as parameters, markers or keypoints attached to its segments.
 
-Seed 000, section 2: "a fully parameterized 26 DoFs kinematic hand model" whose calibration estimates
+The eigenspaces paper, section 2: "a fully parameterized 26 DoFs kinematic hand model" whose calibration estimates
 "bone lengths and position of the markers with respect to bones" plus soft-tissue coefficients. The
-``contactpose23`` model of seed 001 is the same tree with the wrist and the thumb CMC rotation locked.
+``contactpose23`` model of the contactpose paper is the same tree with the wrist and the thumb CMC rotation locked.
 Frames and signs are in docs/hand_conventions.md; the model is written independently of the virtual
 lab's anatomy (its own proportions, untilted nominal axes, its own soft-tissue model).
 """

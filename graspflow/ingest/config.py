@@ -17,7 +17,7 @@ class WholeFile(StrictModel):
 
 
 class FixedIntervals(StrictModel):
-    """Consecutive intervals of equal length, e.g. the 12 s protocol of seed 000 (section 2)."""
+    """Consecutive intervals of equal length, e.g. the 12 s protocol of the eigenspaces paper (section 2)."""
 
     kind: Literal["fixed"]
     interval_s: PositiveFloat

@@ -8,7 +8,7 @@ from graspflow.config.types import ResolvedPath, StrictModel
 
 
 class MocapLab(StrictModel):
-    """Imagined-grasp marker mocap (seed 000, after Santello et al. 1998)."""
+    """Imagined-grasp marker mocap (the eigenspaces paper, after Santello et al. 1998)."""
 
     subjects: PositiveInt = 2
     sessions: PositiveInt = 2
@@ -28,7 +28,7 @@ class MocapLab(StrictModel):
 
 
 class ContactPoseLab(StrictModel):
-    """ContactPose-like static grasps (seed 001)."""
+    """ContactPose-like static grasps (the contactpose paper)."""
 
     participants: PositiveInt = 50
     objects: int = Field(25, ge=1, le=25)
@@ -38,7 +38,7 @@ class ContactPoseLab(StrictModel):
 
 
 class ICubLab(StrictModel):
-    """Kinaesthetic iCub demonstrations of picking a cuboid (seed 002)."""
+    """Kinaesthetic iCub demonstrations of picking a cuboid (the kinaesthetic paper)."""
 
     demonstrations: PositiveInt = 8
     min_samples: int = Field(96, ge=40)
@@ -54,7 +54,7 @@ class ICubLab(StrictModel):
 
 
 class CupsLab(StrictModel):
-    """Multimodal cups (seed 003): depth, silhouette, contacts, 27 x 3 markers, grasp type."""
+    """Multimodal cups (the multimodal paper): depth, silhouette, contacts, 27 x 3 markers, grasp type."""
 
     objects: int = Field(16, ge=4)
     samples: int = Field(413, ge=12, description="total grasps, 8-9 per object and grasp type by default")

@@ -1,4 +1,4 @@
-"""Dataset 2: ContactPose-like static grasps (seed 001), written in the real annotations.json schema."""
+"""Dataset 2: ContactPose-like static grasps (the contactpose paper), written in the real annotations.json schema."""
 
 from __future__ import annotations
 

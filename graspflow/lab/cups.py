@@ -1,8 +1,8 @@
-"""Dataset 4: multimodal grasps of cup-like objects (seed 003), imaged by ray casting in MuJoCo.
+"""Dataset 4: multimodal grasps of cup-like objects (the multimodal paper), imaged by ray casting in MuJoCo.
 
 Per sample: a depth image and an object silhouette with contact areas, computed with
 ``mujoco.mj_multiRay`` from a depth camera and a colour camera (no OpenGL needed); the hand posture as
-the 27 lab markers (x, y, z) in the cup frame; the grasp type as a one-hot vector. As in seed 003, the
+the 27 lab markers (x, y, z) in the cup frame; the grasp type as a one-hot vector. As in the multimodal paper, the
 images are cropped to the object and resized (the ray grid spans the object's projected bounding box),
 background pixels are 0, and contact areas are the silhouette pixels where the hand touches the cup.
 Cups are solid truncated cones (their opening is not modelled) with an optional handle made of capsules.

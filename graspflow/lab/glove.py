@@ -9,7 +9,7 @@ depend on how the glove sits on the subject's hand; the thumb-abduction sensor a
 CMC flexion (cross-coupling). A calibration procedure estimates each subject's gains, offsets and the
 coupling with small errors: those estimates are the calibration table a glove's software exports.
 
-Grasp postures come from the lab's grasp families (seed 000's types), varied by object size (the family's
+Grasp postures come from the lab's grasp families (the eigenspaces paper's types), varied by object size (the family's
 first coordinate), by each object's shape (a fixed offset per object, the same for every subject: a mug's
 handle is held as that handle requires) and by each subject's own strategy for each type: a fixed offset per
 subject and type, and a part of the way towards the type's nearest other type (a subject's tripod partly a

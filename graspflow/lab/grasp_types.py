@@ -1,6 +1,6 @@
 """Grasp types of the virtual lab: each a 1-D or 2-D linear family of postures in joint space.
 
-Names and groupings follow Cutkosky's (1989) taxonomy as used in seed 000 (its subjects' lists name
+Names and groupings follow Cutkosky's (1989) taxonomy as used in the eigenspaces paper (its subjects' lists name
 medium wrap, large diameter, sphere, tripod, lateral pinch, thumb-index, thumb-2 finger, thumb-4 finger,
 light tool and prismatic with adducted thumb). The postures themselves are the lab's own, written in
 degrees from descriptions of the grasps; they are not measured data.
@@ -11,7 +11,7 @@ direction and, for grasps where the thumb opposes the fingers, the thumb's joint
 squares on a nominal lab hand so that the thumb pad meets the fingers at exactly that aperture. ``c2``
 (2-D families: medium wrap, sphere, tripod) is how the object sits in the hand, drawn per grasp in
 [-1, 1]. Its direction moves 35-39 deg of joint angle per unit, several times the per-grasp noise
-(2 deg per joint, about 10 deg over 24 joints), so that the family is 2-D at the error level seed 000's
+(2 deg per joint, about 10 deg over 24 joints), so that the family is 2-D at the error level the eigenspaces paper's
 Table 2 works at (rho_th1 = sigma, about 11 deg on the lab), and it stays inside the joint limits so that
 the family stays linear.
 """
@@ -246,7 +246,7 @@ class LabObject:
     grasp_type: str
 
 
-# 57 objects, as many as seed 000's protocol (after Santello et al. 1998), each with the grasp the
+# 57 objects, as many as the eigenspaces paper's protocol (after Santello et al. 1998), each with the grasp the
 # lab's subjects use for it. Sizes are typical dimensions of such objects.
 OBJECTS: tuple[LabObject, ...] = tuple(
     LabObject(name, size, kind)

@@ -1,4 +1,4 @@
-"""Dataset 3: kinaesthetic demonstrations of picking a cuboid with a 9-joint iCub hand (seed 002)."""
+"""Dataset 3: kinaesthetic demonstrations of picking a cuboid with a 9-joint iCub hand (the kinaesthetic paper)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from graspflow.lab.movement import minimum_jerk
 ICUB_RANGE_DEG = np.array([[0, 60], [10, 90], [0, 90], [0, 180], [0, 90], [0, 180], [0, 90], [0, 180], [0, 250]], float)
 HOME_DEG = np.array([20, 80, 12, 45, 30, 55, 35, 55, 0], float)
 # Postural primitives of the cuboid grasp (degrees per unit activation): close all, oppose the thumb,
-# curl the distal joints. They are the ground truth the SVD of seed 002 should recover.
+# curl the distal joints. They are the ground truth the SVD of the kinaesthetic paper should recover.
 PRIMITIVES_DEG = np.array(
     [
         [5, 0, 25, 40, 30, 50, 30, 50, 90],

@@ -1,4 +1,4 @@
-"""Dataset 1: imagined grasps recorded with markers at 480 Hz, one 12 s interval per object (seed 000)."""
+"""Dataset 1: imagined grasps recorded with markers at 480 Hz, one 12 s interval per object (the eigenspaces paper)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Smooth movements: minimum-jerk profiles and the timeline of one imagined grasp (seed 000, section 2)."""
+"""Smooth movements: minimum-jerk profiles and the timeline of one imagined grasp (the eigenspaces paper, section 2)."""
 
 from __future__ import annotations
 

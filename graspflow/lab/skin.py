@@ -28,7 +28,7 @@ class LabMarker:
 
 
 def lab_marker_layout(hand: LabHand) -> tuple[LabMarker, ...]:
-    """The 27 markers of the lab protocol (as many as seed 003's 27 x 3 hand vector)."""
+    """The 27 markers of the lab protocol (as many as the multimodal paper's 27 x 3 hand vector)."""
     length = hand.hand_length_m
     markers = [
         LabMarker("forearm_radial", "forearm", -0.015, 0.028, 0.004, "wrist_flex", 0.4),

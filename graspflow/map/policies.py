@@ -1,6 +1,6 @@
-"""The iCub's preshaping policies (seed 002 section II-B) onto robot hands.
+"""The iCub's preshaping policies (the kinaesthetic paper's section II-B) onto robot hands.
 
-A policy with k primitives is ``J(t) = U_k S_k v_k(t)^T`` (seed 002 Eq. 1 with the milestone splines of
+A policy with k primitives is ``J(t) = U_k S_k v_k(t)^T`` (the kinaesthetic paper's Eq. 1 with the milestone splines of
 its Fig. 5): rebuilt here from the decompose stage's ``temporal_primitives`` (U, S) and
 ``temporal_milestones`` (each primitive's milestones are clustered on their own, so the first k of them
 make the k-primitive policy). A hand with an ``icub9`` joint table (the iCub) takes the policy's encoder

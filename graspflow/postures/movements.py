@@ -1,6 +1,6 @@
-"""Postures of grasp movements: N frames spanning each grasp movement (seed 000, section 2).
+"""Postures of grasp movements: N frames spanning each grasp movement (the eigenspaces paper, section 2).
 
-Seed 000 keeps "only 20 frames of each interval, which contain in full the grasping movement". A
+The eigenspaces paper keeps "only 20 frames of each interval, which contain in full the grasping movement". A
 movement here runs from its onset (the hand leaves its starting posture) to the start of the hold
 (the first still stretch after the hand has moved most of its way); the N frames are spread evenly
 over it, so they follow the hand from rest through the preshape to the grasp.

@@ -15,19 +15,19 @@ from graspflow.report.sections.environment import environment_table
 from graspflow.report.values import PaperEntry
 
 SECTIONS = {
-    "seed000": eigenspaces.build,
-    "seed001": contactpose.build,
-    "seed002": kinaesthetic.build,
-    "seed003": multimodal.build,
+    "eigenspaces": eigenspaces.build,
+    "contactpose": contactpose.build,
+    "kinaesthetic": kinaesthetic.build,
+    "multimodal": multimodal.build,
     "robots": robots.build,
     "real": real.build,
 }
 # The tables each section reads, so that the report stage declares them as its inputs.
 SECTION_TABLES = {
-    "seed000": eigenspaces.TABLES,
-    "seed001": contactpose.TABLES,
-    "seed002": kinaesthetic.TABLES,
-    "seed003": multimodal.TABLES,
+    "eigenspaces": eigenspaces.TABLES,
+    "contactpose": contactpose.TABLES,
+    "kinaesthetic": kinaesthetic.TABLES,
+    "multimodal": multimodal.TABLES,
     "robots": robots.TABLES,
 }
 REAL_TABLES = real.TABLES

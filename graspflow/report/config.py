@@ -8,14 +8,15 @@ from pydantic import Field
 
 from graspflow.config.types import ResolvedPath, StrictModel
 
-SectionName = Literal["seed000", "seed001", "seed002", "seed003", "robots", "real"]
+SectionName = Literal["eigenspaces", "contactpose", "kinaesthetic", "multimodal", "robots", "real"]
 
 
 class ReportConfig(StrictModel):
     title: str = "graspflow: the four papers' experiments, run end to end"
     sections: list[SectionName] = Field(
-        ["seed000", "seed001", "seed002", "seed003", "robots", "real"],
-        description="seed000-003: one per paper; robots: the retargeting; real: the real recordings' run",
+        ["eigenspaces", "contactpose", "kinaesthetic", "multimodal", "robots", "real"],
+        description="eigenspaces, contactpose, kinaesthetic, multimodal: one per paper; robots: the retargeting; "
+        "real: the real recordings' run",
     )
     real_recordings: ResolvedPath | None = Field(
         None, description="run folder of configs/real_recordings.yaml (its ingest, fit and decompose folders)"

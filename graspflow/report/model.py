@@ -82,8 +82,8 @@ class Section:
 
     @property
     def heading(self) -> str:
-        """``Seed 000: <title>`` for a paper's section, the title alone for the others."""
-        return f"Seed {self.id[4:]}: {self.title}" if self.id.startswith("seed") else self.title
+        """The section's title: a paper's section is headed by the paper's title."""
+        return self.title
 
 
 @dataclass

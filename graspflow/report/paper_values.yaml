@@ -1,12 +1,12 @@
 # Every paper number the report compares, with where it is in the paper and the artifact value set
-# beside it. The seed texts have no page breaks: `location` gives the section, table or figure.
+# beside it. The papers' texts have no page breaks: `location` gives the section, table or figure.
 #
-# An entry: seed, location, quantity, unit, ours (the artifact: stage, table, column, how rows reduce
+# An entry: paper (its key), location, quantity, unit, ours (the artifact: stage, table, column, how rows reduce
 # to one number, a scale into the paper's unit, a `where` row filter shared by its values), and values
 # (each a `where` row filter added to the shared one, a value, and optionally its own column). `reduce` is one of first, max, min, mean, median, sum, count, nunique.
 
-- id: seed000_postures
-  seed: "000"
+- id: eigenspaces_postures
+  paper: eigenspaces
   location: Sec. 2 (data set)
   quantity: postures per subject (2 sessions x 57 movements x 20 frames)
   unit: ""
@@ -16,8 +16,8 @@
     - {label: first subject (ED), where: {subject: S1}, value: 2280}
     - {label: second subject (VB), where: {subject: S2}, value: 2280}
 
-- id: seed000_named_types
-  seed: "000"
+- id: eigenspaces_named_types
+  paper: eigenspaces
   location: Sec. 4.1
   quantity: distinct taxonomy entries the eigenspaces resemble
   unit: ""
@@ -27,8 +27,8 @@
     - {label: first subject (ED), where: {subject: S1}, value: 5}
     - {label: second subject (VB), where: {subject: S2}, value: 8}
 
-- id: seed001_variance
-  seed: "001"
+- id: contactpose_variance
+  paper: contactpose
   location: Sec. III-C, Fig. 2
   quantity: cumulative variance explained by the first PCs
   unit: "%"
@@ -38,8 +38,8 @@
     - {label: PC1, where: {component: 1}, value: 41}
     - {label: PC1 + PC2, where: {component: 2}, value: 62}
 
-- id: seed001_postures
-  seed: "001"
+- id: contactpose_postures
+  paper: contactpose
   location: Sec. III-C
   quantity: hand postures decomposed
   unit: ""
@@ -48,8 +48,8 @@
   values:
     - {label: ContactPose hands, where: {}, value: 1947}
 
-- id: seed002_rmse
-  seed: "002"
+- id: kinaesthetic_rmse
+  paper: kinaesthetic
   location: Sec. II-B, Fig. 3(b)
   quantity: largest RMS error over trials and joints, in % of the largest joint value of all trials
   unit: "%"
@@ -59,11 +59,11 @@
     - {label: 2 primitives, where: {primitives: 2}, value: 11.6}
     - {label: 3 primitives, where: {primitives: 3}, value: 9.5}
 
-# Table I of seed 002, on the iCub. The table's text is garbled in the seed file; the rows below are
+# Table I of the kinaesthetic paper, on the iCub. The table's text is garbled in the paper's text; the rows below are
 # the cells whose object, row and value could be read unambiguously, cross-checked with the paper's
 # Sec. III-C (receiver, markers, cylinder, cuboid and handle 4 to 3; mouse 2; glass and CD case low).
-- id: seed002_table1_grades
-  seed: "002"
+- id: kinaesthetic_table1_grades
+  paper: kinaesthetic
   location: Sec. III-C, Table I
   quantity: grade of stability (Table II scale, 0-4)
   unit: ""
@@ -94,8 +94,8 @@
     - {label: handle k=3, where: {hand: icub, object: fencing_handle, mode: policy, k: 3}, value: 3}
     - {label: handle enveloping only, where: {hand: icub, object: fencing_handle, mode: enveloping}, value: 3}
 
-- id: seed003_table1_train
-  seed: "003"
+- id: multimodal_table1_train
+  paper: multimodal
   location: Sec. 4, Table 1a (training objects)
   quantity: NMSE of the reconstruction (x 1e-3)
   unit: "x 1e-3"
@@ -127,8 +127,8 @@
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 7.1}
     - {label: nmfsc all, where: {method: nmfsc, components: "all"}, value: 1.8}
 
-- id: seed003_table1_test
-  seed: "003"
+- id: multimodal_table1_test
+  paper: multimodal
   location: Sec. 4, Table 1b (test objects)
   quantity: NMSE of the reconstruction (x 1e-3)
   unit: "x 1e-3"
@@ -160,8 +160,8 @@
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 99.1}
     - {label: nmfsc all, where: {method: nmfsc, components: "all"}, value: 102.4}
 
-- id: seed003_table2_nmse_all_train
-  seed: "003"
+- id: multimodal_table2_nmse_all_train
+  paper: multimodal
   location: Sec. 4, Table 2 (AM, training objects)
   quantity: NMSE of all modalities (x 1e-3)
   unit: "x 1e-3"
@@ -177,8 +177,8 @@
     - {label: nmfsc 150, where: {method: nmfsc, components: "150"}, value: 25.7}
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 8.8}
 
-- id: seed003_table2_nmse_measured_train
-  seed: "003"
+- id: multimodal_table2_nmse_measured_train
+  paper: multimodal
   location: Sec. 4, Table 2 (MM, training objects)
   quantity: NMSE of the predicted modalities (x 1e-3)
   unit: "x 1e-3"
@@ -194,8 +194,8 @@
     - {label: nmfsc 150, where: {method: nmfsc, components: "150"}, value: 48.2}
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 17.0}
 
-- id: seed003_table2_contact_error_px_train
-  seed: "003"
+- id: multimodal_table2_contact_error_px_train
+  paper: multimodal
   location: Sec. 4, Table 2 (E_m, training objects)
   quantity: contact-centroid error
   unit: "px"
@@ -211,8 +211,8 @@
     - {label: nmfsc 150, where: {method: nmfsc, components: "150"}, value: 1.5}
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 0.56}
 
-- id: seed003_table2_fingertip_error_mm_train
-  seed: "003"
+- id: multimodal_table2_fingertip_error_mm_train
+  paper: multimodal
   location: Sec. 4, Table 2 (E_t, training objects)
   quantity: fingertip error
   unit: "mm"
@@ -228,8 +228,8 @@
     - {label: nmfsc 150, where: {method: nmfsc, components: "150"}, value: 13.6}
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 4.7}
 
-- id: seed003_table2_nmse_all_test
-  seed: "003"
+- id: multimodal_table2_nmse_all_test
+  paper: multimodal
   location: Sec. 4, Table 2 (AM, test objects)
   quantity: NMSE of all modalities (x 1e-3)
   unit: "x 1e-3"
@@ -245,8 +245,8 @@
     - {label: nmfsc 150, where: {method: nmfsc, components: "150"}, value: 151}
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 139}
 
-- id: seed003_table2_nmse_measured_test
-  seed: "003"
+- id: multimodal_table2_nmse_measured_test
+  paper: multimodal
   location: Sec. 4, Table 2 (MM, test objects)
   quantity: NMSE of the predicted modalities (x 1e-3)
   unit: "x 1e-3"
@@ -262,8 +262,8 @@
     - {label: nmfsc 150, where: {method: nmfsc, components: "150"}, value: 258}
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 233}
 
-- id: seed003_table2_contact_error_px_test
-  seed: "003"
+- id: multimodal_table2_contact_error_px_test
+  paper: multimodal
   location: Sec. 4, Table 2 (E_m, test objects)
   quantity: contact-centroid error
   unit: "px"
@@ -279,8 +279,8 @@
     - {label: nmfsc 150, where: {method: nmfsc, components: "150"}, value: 5.5}
     - {label: nmfsc 250, where: {method: nmfsc, components: "250"}, value: 5.3}
 
-- id: seed003_table2_fingertip_error_mm_test
-  seed: "003"
+- id: multimodal_table2_fingertip_error_mm_test
+  paper: multimodal
   location: Sec. 4, Table 2 (E_t, test objects)
   quantity: fingertip error
   unit: "mm"

@@ -18,7 +18,7 @@ def relative_difference(ours: float, paper: float) -> float:
 
 
 def comparison_table(entry: PaperEntry, artifacts: RunArtifacts, collapse_over: int = 14) -> ReportTable:
-    """Seed ``entry``'s numbers beside graspflow's: paper, ours, ours - paper, and the relative difference."""
+    """A paper entry's numbers beside graspflow's: paper, ours, ours - paper, and the relative difference."""
     unit = f" ({entry.unit})" if entry.unit else ""
     rows = []
     for item in entry.values:
@@ -33,7 +33,7 @@ def comparison_table(entry: PaperEntry, artifacts: RunArtifacts, collapse_over: 
             ]
         )
     return ReportTable(
-        caption=f"{entry.quantity}{unit}: seed {entry.seed} {entry.location} beside graspflow",
+        caption=f"{entry.quantity}{unit}: the paper's {entry.location} beside graspflow",
         header=["", "paper", "graspflow", "graspflow - paper", "relative (%)"],
         rows=rows,
         collapsed=len(rows) > collapse_over,

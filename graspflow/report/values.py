@@ -112,7 +112,7 @@ class PaperEntry:
     """A group of paper numbers of one kind (one table, one figure's values)."""
 
     id: str
-    seed: str
+    paper: str  # the paper's key: eigenspaces, contactpose, kinaesthetic or multimodal
     location: str
     quantity: str
     unit: str
@@ -156,7 +156,7 @@ def load_paper_values(
 
 
 def _entry(item: Any, where: str) -> PaperEntry:
-    required = ("id", "seed", "location", "quantity", "unit", "ours", "values")
+    required = ("id", "paper", "location", "quantity", "unit", "ours", "values")
     if not isinstance(item, dict) or any(key not in item for key in required):
         raise ConfigError(f"{where}: needs the keys {', '.join(required)}")
     ours = dict(item["ours"])
@@ -184,7 +184,7 @@ def _entry(item: Any, where: str) -> PaperEntry:
         raise ConfigError(f"{where} ({item['id']}): a value row lacks label, value or a number ({exc})") from exc
     return PaperEntry(
         id=str(item["id"]),
-        seed=str(item["seed"]),
+        paper=str(item["paper"]),
         location=str(item["location"]),
         quantity=str(item["quantity"]),
         unit=str(item["unit"]),

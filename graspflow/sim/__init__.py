@@ -1,1 +1,1 @@
-"""Grasp trials in MuJoCo: scenes, kinematic enveloping, pull-out tests and grades (seed 002)."""
+"""Grasp trials in MuJoCo: scenes, kinematic enveloping, pull-out tests and grades (the kinaesthetic paper)."""

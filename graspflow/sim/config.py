@@ -9,7 +9,7 @@ from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt, field_
 from graspflow.config.executors import Executor, JoblibExecutor
 from graspflow.config.types import ResolvedPath, StrictModel
 from graspflow.robot.registry import known_hands
-from graspflow.sim.objects import CATALOGUE, SEED_002_OBJECTS
+from graspflow.sim.objects import CATALOGUE, KINAESTHETIC_OBJECTS
 
 
 class ObjectEntry(StrictModel):
@@ -38,7 +38,8 @@ class JitterOptions(StrictModel):
 
 
 class SweepOptions(StrictModel):
-    """One grasp repeated while one property of the object changes (seed 002's grasps, DexGraspBench's test)."""
+    """One grasp repeated while one property of the object changes (the kinaesthetic paper's grasps, DexGraspBench's
+    test)."""
 
     hands: list[str] | None = Field(None, description="default: every simulated hand")
     objects: list[str] = Field(["cuboid"], description="catalogue names or names in simulate.custom")
@@ -62,8 +63,8 @@ class SweepOptions(StrictModel):
         return values
 
 
-# Each catalogue object's grasp type, as Cutkosky (1989) would name a person's grasp of it (seed 001's and
-# seed 002's objects; neither paper names one): what modes grasp_type and posture preshape by.
+# Each catalogue object's grasp type, as Cutkosky (1989) would name a person's grasp of it (the contactpose paper's and
+# the kinaesthetic paper's objects; neither paper names one): what modes grasp_type and posture preshape by.
 OBJECT_GRASP_TYPES = {
     "cuboid": "medium_wrap",
     "cylinder": "medium_wrap",
@@ -94,17 +95,18 @@ class ApproachOverride(StrictModel):
 
 class SimulateConfig(StrictModel):
     hands: list[str] = Field(["shadow", "allegro", "leap", "icub", "rbo3"], description="hands of the registry")
-    objects: list[str] = Field(list(SEED_002_OBJECTS), description="catalogue names or names in `custom`")
+    objects: list[str] = Field(list(KINAESTHETIC_OBJECTS), description="catalogue names or names in `custom`")
     custom: dict[str, ObjectEntry] = Field({}, description="objects of one's own (or new values for one)")
     hand_objects: dict[str, list[str]] = Field(
-        {}, description="hand -> objects only that hand grasps, after the shared ones (seed 001 Fig. 7: rbo3)"
+        {},
+        description="hand -> objects only that hand grasps, after the shared ones (the contactpose paper's Fig. 7)",
     )
     friction: float | None = Field(None, description="one friction for every object (None: each its own)")
     modes: list[Mode] = Field(
         ["policy", "enveloping"],
-        description="seed 002 Table I: preshape by the policy, or enveloping only; grasp_type: by the mean of the "
-        "taxonomy eigenspace named after the object's grasp type (map's robot_grasp_types); posture: by a recorded "
-        "grasp of that type (map's robot_postures)",
+        description="the kinaesthetic paper's Table I: preshape by the policy, or enveloping only; grasp_type: by the "
+        "mean of the taxonomy eigenspace named after the object's grasp type (map's robot_grasp_types); posture: by a "
+        "recorded grasp of that type (map's robot_postures)",
     )
     grasp_types: dict[str, str] = Field(
         OBJECT_GRASP_TYPES, description="object -> its grasp type (a taxonomy name) for modes grasp_type and posture"

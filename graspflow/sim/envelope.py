@@ -1,11 +1,11 @@
-"""Kinematic enveloping (seed 002 section II-C, Algorithm 1): the fingers close until they stall.
+"""Kinematic enveloping (the kinaesthetic paper's section II-C, Algorithm 1): the fingers close until they stall.
 
 Every command period each enveloping actuator's target rises by ``c`` (2.5 degrees); a joint is
 stationary once its encoder (the actuator's length: a joint angle, or a tendon's summed angles) moved
-less than ``x_f`` (10 degrees) over the last ``t_f / T`` commands (seed 002: t_f = 10 s at T = 1.6 s,
+less than ``x_f`` (10 degrees) over the last ``t_f / T`` commands (the kinaesthetic paper: t_f = 10 s at T = 1.6 s,
 so 7 commands). A force input (a soft finger's pressure) has no target angle: its step is the pressure
 that bends its joints ``c`` each in free motion, and its encoder the mean angle of its joints. The grasp
-succeeds when at least P = ceil(6/9 x n) of the n enveloping joints are stationary (seed 002: 6 of the
+succeeds when at least P = ceil(6/9 x n) of the n enveloping joints are stationary (the kinaesthetic paper: 6 of the
 iCub's 9). A target that reaches its limit stops rising; when all have,
 enveloping ends. Torques stay within each actuator's forcerange, so a stalled finger squeezes with a
 bounded force however far its target runs ahead.
@@ -23,10 +23,10 @@ import numpy as np
 @dataclass(frozen=True)
 class EnvelopeSettings:
     increment_deg: float = 2.5  # c
-    period_s: float = 0.04  # T: one command every period (seed 002's 1.6 s is the real iCub's)
+    period_s: float = 0.04  # T: one command every period (the kinaesthetic paper's 1.6 s is the real iCub's)
     horizon_commands: int = 7  # t_f / T = 10 / 1.6, rounded up
     threshold_deg: float = 10.0  # x_f
-    stationary_share: float = 6 / 9  # P >= ceil(share x n): seed 002's 6 of 9 joints
+    stationary_share: float = 6 / 9  # P >= ceil(share x n): the kinaesthetic paper's 6 of 9 joints
     max_commands: int = 200
 
 

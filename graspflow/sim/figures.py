@@ -18,8 +18,8 @@ MODE_LABELS = {"policy": "k = {k}", "enveloping": "envelope only", "grasp_type":
 
 
 def table_i(grasps: pd.DataFrame):
-    """Seed 002 Table I's analog: each hand's grade (0-4) per object and preshape mode (the mean over the
-    jitter samples when there are several)."""
+    """An analog of the kinaesthetic paper's Table I: each hand's grade (0-4) per object and preshape mode (the mean
+    over the jitter samples when there are several)."""
     plt = pyplot()
     grasps = _grid(grasps)
     hands = list(dict.fromkeys(grasps["hand"]))
@@ -43,7 +43,7 @@ def table_i(grasps: pd.DataFrame):
         ax.set_xticks(range(len(objects)), [o.replace("_", " ") for o in objects], rotation=60, ha="right", fontsize=6)
         ax.set_yticks(range(len(rows)), labels if ax is axes[0][0] else [""] * len(rows), fontsize=7)
         ax.set_title(hand, fontsize=8)
-    fig.suptitle("grade of stability (seed 002 Table II scale: 0 not lifted ... 4)", fontsize=9)
+    fig.suptitle("grade of stability (the kinaesthetic paper's Table II scale: 0 not lifted ... 4)", fontsize=9)
     fig.tight_layout()
     return fig
 

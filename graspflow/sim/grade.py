@@ -1,6 +1,6 @@
-"""Grades of a grasp by its weakest pull-out force (seed 002 Table II).
+"""Grades of a grasp by its weakest pull-out force (the kinaesthetic paper's Table II).
 
-Seed 002 grades its iCub grasps 1 to 4 and reports the median force that pulled the object out at each
+The kinaesthetic paper grades its iCub grasps 1 to 4 and reports the median force that pulled the object out at each
 grade: 4.9, 15.8, 51.6 and 92.4 N. The bands between grades are the geometric midpoints of those
 medians (8.8, 28.6, 69.0 N), times a per-hand force scale (a hand much stronger or weaker than the
 iCub is graded on its own scale). A grasp that does not lift the object is grade 0.

@@ -1,8 +1,9 @@
 """The objects of the papers' grasp trials, as MuJoCo primitives standing on the table.
 
-Seed 002 Table I grasps a cuboid (the object its policy was learned on), a cylinder, a telephone receiver,
+The kinaesthetic paper's Table I grasps a cuboid (the object its policy was learned on), a cylinder, a telephone
+receiver,
 three whiteboard markers bundled together, a fencing handle, a CD keep case, a computer mouse and a
-drinking glass; seed 001 Fig. 7 a banana, a wooden block and a lemon. Neither paper gives sizes or masses:
+drinking glass; the contactpose paper's Fig. 7 a banana, a wooden block and a lemon. Neither gives sizes or masses:
 these are everyday sizes and masses of such objects, chosen here, and each is a config entry that a user
 with the real object measures. Half sizes in metres (box: x, y, z; cylinder: radius, half height;
 ellipsoid: x, y, z; capsule: radius, half length), masses in kg.
@@ -32,7 +33,7 @@ CATALOGUE: dict[str, ObjectSpec] = {
         ObjectSpec("lemon", "ellipsoid", (0.028, 0.028, 0.035), 0.10, 0.8),
     )
 }
-SEED_002_OBJECTS = tuple(list(CATALOGUE)[:8])
+KINAESTHETIC_OBJECTS = tuple(list(CATALOGUE)[:8])
 
 
 def checked(spec: ObjectSpec) -> ObjectSpec:

@@ -1,4 +1,4 @@
-"""Preshapes of the grasp trials, from map's tables: the end of a learned policy (seed 002 Table I), the
+"""Preshapes of the grasp trials, from map's tables: the end of a learned policy (the kinaesthetic paper's Table I), the
 mapped mean posture of a named taxonomy eigenspace, or a mapped recorded grasp of a grasp type.
 
 An object's grasp type (``simulate.grasp_types``) names a classical taxonomy entry; a taxonomy label or a

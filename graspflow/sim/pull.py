@@ -2,7 +2,7 @@
 
 A test ends when the object has moved more than ``max_shift_m`` or turned more than ``max_turn_deg``
 relative to a reference body (the palm), the limits of DexGraspBench's success criterion. Two forces are
-reported: the slip force, applied when the test ended (what grades a grasp, seed 002 Table II: a
+reported: the slip force, applied when the test ended (what grades a grasp, the kinaesthetic paper's Table II: a
 compliant grip that yields 2 cm has given way, whether its contacts slid or its fingers bent), and the
 onset force, applied when the sliding that ended the test began (the last time the object's speed
 relative to the palm rose above ``slip_speed_m_s``). The force keeps rising while the object slides

@@ -1,4 +1,4 @@
-"""The simulate stage's computation: every hand grasps every object in every mode (seed 002 Table I)."""
+"""The simulate stage's computation: every hand grasps every object in every mode (the kinaesthetic paper's Table I)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""One grasp trial: preshape, lift, and pull-out tests in six directions, graded (seed 002 III)."""
+"""One grasp trial: preshape, lift, and pull-out tests in six directions, graded (the kinaesthetic paper's III)."""
 
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ class TrialSettings:
     rollout_pulls: bool = False  # the six pulls rolled out together by mujoco.rollout, not stepped here
     # The approach turns about its axis by the first of approach_turns_deg at which the open hand clears
     # the table; a hand still in the table is raised clear of it, and one in the object backs off along
-    # the palm normal in steps of backoff_step_m; each at most backoff_max_m (seed 002 III-B: the hand
+    # the palm normal in steps of backoff_step_m; each at most backoff_max_m (the kinaesthetic paper's III-B: the hand
     # within 5 cm of the grasping point).
     approach_turns_deg: tuple[float, ...] = (0.0, 180.0)
     backoff_step_m: float = 0.005
@@ -183,7 +183,7 @@ def run_trial(
     settings: TrialSettings,
     after_hold: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
 ) -> TrialResult:
-    """The trial from the hand's rest posture, ``approach_m`` back from the grasp pose (seed 002: within
+    """The trial from the hand's rest posture, ``approach_m`` back from the grasp pose (the kinaesthetic paper: within
     5 cm of the grasping point): the controls ramp to ``preshape``'s, the hand moves in, envelops, rises
     ``lift_m``, and from the lifted state each direction's pull starts afresh. ``after_hold`` sees the
     state after the lift and hold, lifted or not (a snapshot)."""

@@ -1,1 +1,1 @@
-"""Data-driven grasp taxonomy: Multiple Eigenspaces (seed 000, section 3) and its naming."""
+"""Data-driven grasp taxonomy: Multiple Eigenspaces (the eigenspaces paper, section 3) and its naming."""

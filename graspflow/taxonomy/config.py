@@ -1,4 +1,4 @@
-"""The ``taxonomy:`` config section (defaults: seed 000, Tables 2 and 3)."""
+"""The ``taxonomy:`` config section (defaults: the eigenspaces paper, Tables 2 and 3)."""
 
 from __future__ import annotations
 
@@ -57,7 +57,9 @@ class TaxonomyConfig(StrictModel):
     source: Literal["auto", "fit", "ingest"] = Field(
         "auto", description="joint_angles of the fit stage, of ingest (glove data), or fit if it exists"
     )
-    frames_per_movement: PositiveInt = Field(20, description="postures per grasp movement (seed 000, section 2)")
+    frames_per_movement: PositiveInt = Field(
+        20, description="postures per grasp movement (the eigenspaces paper, section 2)"
+    )
     window: Literal["closing", "movement"] = Field(
         "closing", description="closing: from the widest preshape to the hold; movement: from the onset"
     )
@@ -66,11 +68,11 @@ class TaxonomyConfig(StrictModel):
         "all", description="all: every joint recorded in every trial; inner: without the wrist; or a list"
     )
     sources: list[str] | None = Field(None, description="ingest sources whose trials are analysed; default all")
-    per_subject: bool = Field(True, description="one taxonomy per subject, as seed 000 does")
+    per_subject: bool = Field(True, description="one taxonomy per subject, as the eigenspaces paper does")
     eigenspaces: EigenspaceSettings = EigenspaceSettings()
     references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
     naming: NamingSettings = NamingSettings()
-    pca_components: PositiveInt = Field(5, description="the PCA baseline of seed 000 Fig. 5")
+    pca_components: PositiveInt = Field(5, description="the PCA baseline of the eigenspaces paper's Fig. 5")
     truth: Literal["none", "lab", "lab/mocap", "lab/glove"] | ExistingFile = Field(
         "none",
         description="grasp types and family dimensions to score against: the lab stage's (lab: its mocap data "

@@ -1,4 +1,5 @@
-"""Multiple Eigenspaces (Leonardis, Bischof and Maver 2002) as adapted to hand postures by seed 000, section 3.
+"""Multiple Eigenspaces (Leonardis, Bischof and Maver 2002) as the eigenspaces paper adapts it to hand postures
+(section 3).
 
 An eigenspace is a mean posture plus ``d`` orthonormal directions of largest variance of its member
 postures. The fit grows many small seeds (3.1.1), lets each grow independently (3.1.2.1), keeps every
@@ -53,7 +54,7 @@ _COUNT = Interval(Integral, 1, None, closed="left")
 class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
     """Multiple Eigenspaces: a data-driven set of low-dimensional linear spaces, each with its own dimension.
 
-    Parameters (defaults: seed 000, Tables 2 and 3)
+    Parameters (defaults: the eigenspaces paper, Tables 2 and 3)
     ----------
     seed_scope : datapoints per seed (temporally adjacent postures of one movement).
     sigma : allowed error level; ``None`` uses ``sigma_scale * sqrt(||Cov(X)||)`` (Table 3).
@@ -68,7 +69,7 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
     unification : "movements" (default): at the final unification (3.3.3) a movement goes to one eigenspace
         as a whole; "postures": each posture goes to the eigenspace that reconstructs it best (the paper's
         reading). Without ``groups`` in ``fit`` postures are unified one by one.
-    max_dimension : no dimension upgrade (3.1.2.1) beyond it, 2 by default (seed 000 finds "few 1-D or 2-D
+    max_dimension : no dimension upgrade (3.1.2.1) beyond it, 2 by default (the eigenspaces paper finds "few 1-D or 2-D
         simple linear spaces"); ``None``: up to the number of joints, the paper's reading.
     tol : the cycle stops when at most ``tol * n_samples`` eigenspaces took a posture they had never held
         and the selection removed none (tol = 0: the paper's "no eigenspace can further be grown"; the

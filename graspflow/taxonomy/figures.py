@@ -1,4 +1,4 @@
-"""Figures of the taxonomy stage (seed 000 Figs. 1, 3, 4 and 5), drawn from its tables alone."""
+"""Figures of the taxonomy stage (the eigenspaces paper's Figs. 1, 3, 4 and 5), drawn from its tables alone."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Growing eigenspaces (seed 000, 3.1.1 and 3.1.2.1): seeds of adjacent postures, then each eigenspace takes
+"""Growing eigenspaces (the eigenspaces paper, 3.1.1 and 3.1.2.1): seeds of adjacent postures, then each eigenspace
+takes
 the non-members it reconstructs best while its error allows, raising its dimension when it must.
 
 The candidate search reads the postures in compact blocks in best-first order; one compiled call grows an

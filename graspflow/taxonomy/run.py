@@ -229,7 +229,7 @@ _COLUMNS = {
     "eigenspaces": {
         "dimension": Column("", "number of directions (0 = a mean posture only)"),
         "size": Column("", "postures in the eigenspace after the final unification"),
-        "rho": Column("rad", "RMS reconstruction error of its postures (seed 000 Eq. 2)"),
+        "rho": Column("rad", "RMS reconstruction error of its postures (the eigenspaces paper's Eq. 2)"),
         "taxonomy_label": Column(
             "",
             "nearest reference posture (over the part of the eigenspace its postures span); unnamed if none is close",
@@ -259,9 +259,9 @@ _COLUMNS = {
     "assignments": {
         "step": Column("", "index of the posture within its movement (0 .. frames_per_movement-1)"),
         "eigenspace": Column("", "eigenspace holding the posture, -1 for none (order-0 or left out)"),
-        "delta": Column("rad", "reconstruction error in its eigenspace (seed 000 Eq. 1)"),
+        "delta": Column("rad", "reconstruction error in its eigenspace (the eigenspaces paper's Eq. 1)"),
         "nearest_delta": Column("rad", "delta in the best eigenspace, also for postures in none"),
-        "pca_delta": Column("rad", "reconstruction error with the PCA baseline (seed 000 Fig. 5)"),
+        "pca_delta": Column("rad", "reconstruction error with the PCA baseline (the eigenspaces paper's Fig. 5)"),
         "kmeans": Column("", "k-means cluster, as many clusters as eigenspaces"),
         "gmm": Column("", "Gaussian-mixture component, as many as eigenspaces"),
     },

@@ -1,4 +1,5 @@
-"""Choosing among grown eigenspaces (seed 000, 3.1.2.2 and 3.3): datapoint reduction, MDL selection, unification.
+"""Choosing among grown eigenspaces (the eigenspaces paper, 3.1.2.2 and 3.3): datapoint reduction, MDL selection,
+unification.
 
 Each posture stays in at most the two eigenspaces that reconstruct it best (3.3.1); a subset of eigenspaces
 is chosen by minimum description length (Eq. 3-7 with the savings of 3.3.2); at the end each posture goes
@@ -265,7 +266,7 @@ def movement_members(
 
     A movement goes to the eigenspace that holds the most of its postures after the cycles (ties: the
     smaller summed squared delta over the whole movement); of its postures, those within delta_th of that
-    eigenspace are its members. Seed 000 keeps eigenspaces "as we are interested in movements rather
+    eigenspace are its members. The eigenspaces paper keeps eigenspaces "as we are interested in movements rather
     than just static posture classification": a movement is one grasp, and its postures belong together.
     """
     _, movement = np.unique(groups, return_inverse=True)

@@ -1,4 +1,5 @@
-"""One eigenspace (seed 000, section 3): a mean posture plus orthonormal directions, its errors and thresholds.
+"""One eigenspace (the eigenspaces paper, section 3): a mean posture plus orthonormal directions, its errors and
+thresholds.
 
 delta (Eq. 1) is a posture's reconstruction error in an eigenspace and rho (Eq. 2) the RMS error of its
 members; every threshold is a multiple of ``sigma`` (Tables 2 and 3).
@@ -42,7 +43,7 @@ class Eigenspace:
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Table 2 and 3 of seed 000, in the data's units (sigma already applied)."""
+    """Table 2 and 3 of the eigenspaces paper, in the data's units (sigma already applied)."""
 
     sigma: float
     delta: float  # delta_th: a datapoint may enter below this error
@@ -50,7 +51,7 @@ class Thresholds:
     rho_accept: float  # rho_th1: a dimension upgrade is accepted below it
     k3: float  # K3/K0
     k2: float  # K2/K0, cost of one coefficient
-    k1: float = 1.0  # K1/K0, cost of one eigendirection (= one posture, seed 000 after Eq. 4)
+    k1: float = 1.0  # K1/K0, cost of one eigendirection (= one posture, the eigenspaces paper after Eq. 4)
     max_dimension: int = 2**31  # no dimension upgrade beyond it
 
     @property
@@ -68,7 +69,7 @@ SIGMA_NORMS = ("mean_variance", "spectral", "frobenius")
 
 
 def covariance_sigma(X: np.ndarray, scale: float = 0.75, norm: str = "mean_variance") -> float:
-    """sigma = scale * sqrt(||Cov(X)||) (Table 3 of seed 000), for a choice of matrix norm.
+    """sigma = scale * sqrt(||Cov(X)||) (Table 3 of the eigenspaces paper), for a choice of matrix norm.
 
     ``mean_variance`` (default): trace / n_features, the variance per element of a posture, the same
     per-element view that sets K2/K0 = 1/24. ``spectral`` (the largest eigenvalue) and ``frobenius`` make

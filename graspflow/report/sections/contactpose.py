@@ -1,4 +1,4 @@
-"""Seed 001: PCA and ICA synergies of the ContactPose hands, and the RBO Hand 3 driven by them."""
+"""The contactpose paper: PCA and ICA synergies of the ContactPose hands, and the RBO Hand 3 driven by them."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from graspflow.report.sections.common import SectionInputs, add_comparisons, des
 from graspflow.report.tables import Column, artifact_table
 
 TITLE = "ContactPose Dataset Analysis: Extraction of Grasping Synergies"
-METHOD = "ContactPose keypoints to joint angles; PCA and ICA synergies (seed 001)"
+METHOD = "ContactPose keypoints to joint angles; PCA and ICA synergies (the contactpose paper)"
 PAPER = [
     "The 21 hand keypoints of ContactPose (50 participants, 25 objects, use and hand-off) were turned into the "
     "angles of a 23-DoF hand model, giving 1,947 hand postures. PCA on them: the first component explains 41 % "
@@ -27,7 +27,7 @@ TABLES = {
 
 
 def build(inputs: SectionInputs) -> Section:
-    section = Section("seed001", TITLE, METHOD, PAPER)
+    section = Section("contactpose", TITLE, METHOD, PAPER)
     artifacts = inputs.artifacts
     describe_run(section, inputs, {"fit": TABLES["fit"]})
     ok = describe_run(section, inputs, {"decompose": TABLES["decompose"]})
@@ -37,7 +37,7 @@ def build(inputs: SectionInputs) -> Section:
         "source of the decompose stage (decompose.keypoints): PCA and FastICA on each grasp's final posture."
     )
     if ok:
-        add_comparisons(section, inputs, "seed001_postures", "seed001_variance")
+        add_comparisons(section, inputs, "contactpose_postures", "contactpose_variance")
         frame = artifacts.table("decompose", "keypoint_pca_variance")
         components = sorted(frame["component"].unique())[:12]
         section.tables.append(
@@ -76,7 +76,8 @@ def build(inputs: SectionInputs) -> Section:
                     Column("minus_c", "mean - c PC (rad)", 3),
                     Column("plus_c", "mean + c PC (rad)", 3),
                 ],
-                "The RBO Hand 3 approximation driven by PC1 and PC2 of the run's synergies through seed 001's "
+                "The RBO Hand 3 approximation driven by PC1 and PC2 of the run's synergies through the contactpose "
+                "paper's "
                 "normalisation (joint method): segment angles, one segment per finger shown (the others are equal)",
                 rows=[
                     {"hand": "rbo3", "method": "joint", "component": c, "joint": joint}
@@ -110,7 +111,7 @@ def build(inputs: SectionInputs) -> Section:
         )
     else:
         section.missing.append(
-            "no simulate trials of seed 001's banana, wooden_block and lemon: add them to simulate.objects"
+            "no simulate trials of the contactpose paper's banana, wooden_block and lemon: add them to simulate.objects"
         )
     section.discussion.append(
         "The lab's ContactPose hands are generated from the lab's grasp types, not recorded from the 50 real "

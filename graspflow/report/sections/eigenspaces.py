@@ -1,4 +1,4 @@
-"""Seed 000: the hand model fit and Multiple Eigenspaces as a data-driven grasp taxonomy."""
+"""The eigenspaces paper: the hand model fit and Multiple Eigenspaces as a data-driven grasp taxonomy."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from graspflow.report.tables import Column, artifact_table
 from graspflow.report.values import Ref
 
 TITLE = "Data-Driven Human Grasp Movement Analysis"
-METHOD = "Multiple Eigenspaces (seed 000)"
+METHOD = "Multiple Eigenspaces (the eigenspaces paper)"
 PAPER = [
     "Two subjects (ED, VB) grasped 57 imagined objects twice while active markers on the hand were recorded "
     "at 480 Hz. A 26-DoF kinematic hand model with soft-tissue-artifact compensation was calibrated per subject "
@@ -26,7 +26,7 @@ TABLES = {"fit": ("residuals",), "taxonomy": ("eigenspaces", "assignments", "sco
 
 
 def build(inputs: SectionInputs) -> Section:
-    section = Section("seed000", TITLE, METHOD, PAPER)
+    section = Section("eigenspaces", TITLE, METHOD, PAPER)
     artifacts = inputs.artifacts
     fit_ok = describe_run(section, inputs, {"fit": TABLES["fit"]})
     tax_ok = describe_run(section, inputs, {"taxonomy": TABLES["taxonomy"]})
@@ -36,7 +36,7 @@ def build(inputs: SectionInputs) -> Section:
         "taxonomy stage took 20 closing frames per movement and grew Multiple Eigenspaces per subject."
     )
     if tax_ok:
-        add_comparisons(section, inputs, "seed000_postures", "seed000_named_types")
+        add_comparisons(section, inputs, "eigenspaces_postures", "eigenspaces_named_types")
         section.tables.append(
             artifact_table(
                 artifacts,

@@ -1,4 +1,5 @@
-"""Seed 002: temporal synergies of kinaesthetic iCub demonstrations, and grasp trials graded by Table II."""
+"""The kinaesthetic paper: temporal synergies of kinaesthetic iCub demonstrations, and grasp trials graded by
+Table II."""
 
 from __future__ import annotations
 
@@ -9,7 +10,9 @@ from graspflow.report.tables import Column, artifact_table
 from graspflow.report.values import Ref
 
 TITLE = "Simplifying Grasping Complexity through Generalization of Kinaesthetically Learned Synergies"
-METHOD = "Kinaesthetic teaching: SVD temporal synergies, K-Means milestones, kinematic enveloping (seed 002)"
+METHOD = (
+    "Kinaesthetic teaching: SVD temporal synergies, K-Means milestones, kinematic enveloping (the kinaesthetic paper)"
+)
 PAPER = [
     "An iCub hand (9 motors) was moved by a teacher through grasps of a cuboid; its encoder and fingertip "
     "recordings were Savitzky-Golay filtered and decomposed by SVD into eigenpostures with temporal modulation. "
@@ -26,7 +29,7 @@ TABLES = {"decompose": ("temporal_rmse", "temporal_milestones"), "simulate": ("g
 
 
 def build(inputs: SectionInputs) -> Section:
-    section = Section("seed002", TITLE, METHOD, PAPER)
+    section = Section("kinaesthetic", TITLE, METHOD, PAPER)
     artifacts = inputs.artifacts
     section.ran.append(
         "The virtual lab's iCub demonstrations (the iCub Grasp Dataset's text format) were ingested and decomposed "
@@ -36,7 +39,7 @@ def build(inputs: SectionInputs) -> Section:
         "the grade on Table II's bands."
     )
     if describe_run(section, inputs, {"decompose": TABLES["decompose"]}):
-        add_comparisons(section, inputs, "seed002_rmse")
+        add_comparisons(section, inputs, "kinaesthetic_rmse")
         section.tables.append(
             rmse_by_primitives(artifacts, "Fig. 3 as numbers: reconstruction error of the demonstrations")
         )
@@ -48,7 +51,7 @@ def build(inputs: SectionInputs) -> Section:
             },
         )
     if describe_run(section, inputs, {"simulate": ("grasps",)}):
-        add_comparisons(section, inputs, "seed002_table1_grades")
+        add_comparisons(section, inputs, "kinaesthetic_table1_grades")
         section.tables.append(_table_i(inputs))
         section.figures += artifacts.figures(
             "simulate",
@@ -126,7 +129,7 @@ def _table_i(inputs: SectionInputs) -> ReportTable:
     hands = list(dict.fromkeys(grid["hand"]))
     paper = {
         (value.ours.where["object"], value.ours.where["mode"], int(value.ours.where.get("k", 0))): value
-        for value in inputs.paper["seed002_table1_grades"].values
+        for value in inputs.paper["kinaesthetic_table1_grades"].values
     }
     rows = []
     for (obj, mode, k), _ in grid.groupby(["object", "mode", "k"], sort=False):

@@ -1,4 +1,4 @@
-"""Seed 003: decomposition of multimodal grasp samples, and predicting the modalities a sample lacks."""
+"""The multimodal paper: decomposition of multimodal grasp samples, and predicting the modalities a sample lacks."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from graspflow.report.model import Section
 from graspflow.report.sections.common import SectionInputs, add_comparisons, describe_run
 
 TITLE = "Decomposition of Multimodal Data for Affordance-Based Identification of Potential Grasps"
-METHOD = "Multimodal decomposition: PCA, k-Means, NMF, NMF with sparseness constraints (seed 003)"
+METHOD = "Multimodal decomposition: PCA, k-Means, NMF, NMF with sparseness constraints (the multimodal paper)"
 PAPER = [
     "Grasp samples of cups joined five modalities in one vector: a depth image and a silhouette of the object, "
     "the contact areas, 27 x 3 hand marker positions and a grasp-type one-hot. PCA, k-Means, NMF and NMF with "
@@ -21,14 +21,14 @@ TABLES = {"decompose": ("multimodal_table1", "multimodal_table2")}
 
 
 def build(inputs: SectionInputs) -> Section:
-    section = Section("seed003", TITLE, METHOD, PAPER)
+    section = Section("multimodal", TITLE, METHOD, PAPER)
     section.ran.append(
         "The virtual lab's cups (rendered depth and silhouette, contacts, markers and grasp type per sample, "
         "written as one multimodal table) were decomposed by the decompose stage (decompose.multimodal) with the "
         "paper's component counts, on the paper's kind of split: whole objects held out for the test."
     )
     if describe_run(section, inputs, {"decompose": ("multimodal_table1",)}):
-        add_comparisons(section, inputs, "seed003_table1_train", "seed003_table1_test")
+        add_comparisons(section, inputs, "multimodal_table1_train", "multimodal_table1_test")
         section.figures += inputs.artifacts.figures(
             "decompose", {"figures/multimodal_table1.png": "Table 1 as bars: NMSE per method and component count"}
         )
@@ -37,7 +37,7 @@ def build(inputs: SectionInputs) -> Section:
             section,
             inputs,
             *(
-                f"seed003_table2_{name}_{split}"
+                f"multimodal_table2_{name}_{split}"
                 for split in ("train", "test")
                 for name in ("nmse_all", "nmse_measured", "contact_error_px", "fingertip_error_mm")
             ),

@@ -15,7 +15,7 @@ PAPER = [
     "The virtual lab is a test bed; these are real recordings kept beside the project: a Qualisys marker "
     "recording of a hand, ContactPose grasps (keypoints of both hands) and the iCub Grasp Dataset's "
     "kinaesthetic demonstrations. There is no ground truth for their angles: the figures are fit residuals and "
-    "the temporal synergies' reconstruction error, beside seed 002's values.",
+    "the temporal synergies' reconstruction error, beside the kinaesthetic paper's values.",
 ]
 # the real run's tables this section reads (the report stage declares them as its inputs)
 TABLES = {"fit": ("residuals", "keypoint_residuals"), "decompose": ("temporal_rmse",)}
@@ -45,14 +45,15 @@ def build(inputs: SectionInputs) -> Section:
             _rms_table(real, "keypoint_residuals", "ContactPose hands: keypoint residuals, RMS over grasps (mm)")
         )
     if real.has("decompose", "temporal_rmse"):
-        section.tables.append(comparison_table(inputs.paper["seed002_rmse"], real))
+        section.tables.append(comparison_table(inputs.paper["kinaesthetic_rmse"], real))
         section.tables.append(
             rmse_by_primitives(real, "iCub Grasp Dataset: reconstruction error of the demonstrations")
         )
     section.discussion.append(
         "Residuals measure how well the fitted model explains the markers or keypoints, not how right its angles "
         "are; on real hands they include marker placement that no protocol documents. The iCub Grasp Dataset "
-        "holds demonstrations on the robot of seed 002, the iCub, with objects of its own, so its errors are of "
+        "holds demonstrations on the robot of the kinaesthetic paper, the iCub, with objects of its own, so its errors "
+        "are of "
         "the paper's kind though not of its trials."
     )
     return section

@@ -10,8 +10,10 @@ from graspflow.report.tables import Column, artifact_table
 TITLE = "Robot hands: postures, synergies and grasp types retargeted"
 METHOD = "Retargeting by joint table, fingertip positions and DexPilot vectors"
 PAPER = [
-    "Seed 000 (Sec. 4) proposes eigenspaces as grasp programs for robot hands, seed 001 drives the RBO Hand 3 "
-    "by normalised angles and seed 002 the iCub by its learned policy. graspflow maps the fitted human postures, "
+    "The eigenspaces paper (Sec. 4) proposes eigenspaces as grasp programs for robot hands, the contactpose paper "
+    "drives the RBO Hand 3 "
+    "by normalised angles and the kinaesthetic paper the iCub by its learned policy. graspflow maps the fitted "
+    "human postures, "
     "synergies, policies and named eigenspaces onto the Shadow, Allegro and LEAP hands (MuJoCo Menagerie), an "
     "iCub hand and an RBO Hand 3 approximation, by each hand's joint table, by fingertip positions (damped least "
     "squares) and by wrist-to-tip vectors with a pinch term (DexPilot). The papers give no retargeting errors.",

@@ -1,6 +1,6 @@
 """The iCub hand (right), built with MjSpec: 19 hinges driven by 9 motors through couplings.
 
-Seed 002 section II-A and the iCub Grasp Dataset's README: joints 7-15 of the arm are the hand's motors
+The kinaesthetic paper's section II-A and the iCub Grasp Dataset's README: joints 7-15 of the arm are the hand's motors
 (finger spread, thumb opposition, thumb proximal, thumb distal, index proximal, index distal, middle
 proximal, middle distal, and ring + little together). Each distal motor drives the middle and distal
 phalanges of its digit, the last one all six joints of the ring and little fingers. Here a coupled pair

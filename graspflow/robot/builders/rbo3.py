@@ -9,9 +9,9 @@ arm ``MOMENT_ARM`` over every segment, so that in free motion each segment settl
 ``u * FULL_FORCE * MOMENT_ARM / STIFFNESS`` and the finger bends evenly, while a segment stopped by
 contact leaves the others free to wrap on. The thumb has its own inputs: an opposition hinge that swings
 it out of the palm plane, and a flexion input over its segments. At zero the thumb lies in the palm plane,
-perpendicular to the index finger (seed 001 section IV-C).
+perpendicular to the index finger (the contactpose paper's section IV-C).
 
-The input is seed 001's normalised actuation: 0 deflated, 1 the full bend, which is a human finger at 90
+The input is the contactpose paper's normalised actuation: 0 deflated, 1 the full bend, which is a human finger at 90
 degrees in each of its three joints (the angles are "normalised to 90 degrees"); 1 bends each of the four
 segments 67.5 degrees, the same 270 degrees in all. Sizes are graspflow's nominal 18.5 cm human hand;
 segment count, stiffness and moment arm are this approximation's choices, not the hand's measurements.

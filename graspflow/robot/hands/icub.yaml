@@ -1,7 +1,7 @@
 name: icub
 title: iCub hand (right), 9 motors and 19 joints, built by graspflow
 source: >-
-  graspflow.robot.builders.icub: seed 002 section II-A and the iCub Grasp Dataset for the motors and
+  graspflow.robot.builders.icub: the kinaesthetic paper's section II-A and the iCub Grasp Dataset for the motors and
   couplings, Schmitz et al. 2010 for the hand's size; the digits' proportions are graspflow's nominal human ones
 model: {builder: icub}
 # Built in the human palm frame: x distal, z dorsal, the thumb on +y.

@@ -2,7 +2,7 @@ name: rbo3
 title: RBO Hand 3 (right), an approximation with spring-hinge soft digits, built by graspflow
 source: >-
   graspflow.robot.builders.rbo3, an approximation: Puhlmann, Harris and Brock 2022 for the design (one
-  pressure input bends a whole PneuFlex finger), seed 001 section IV-C for the zero posture and the
+  pressure input bends a whole PneuFlex finger), the contactpose paper's section IV-C for the zero posture and the
   normalisation to 90 degrees; sizes are graspflow's nominal human hand
 model: {builder: rbo3}
 palm: {body: palm, distal: [1, 0, 0], dorsal: [0, 0, 1]}
@@ -31,7 +31,7 @@ couplings:
 # Kinematic enveloping inflates the four fingers and the thumb's flexion; the thumb's opposition is the
 # preshape's.
 envelope: {index: 1, middle: 1, ring: 1, little: 1, thumb: 1}
-# Seed 001's normalisation: a digit's input is its mean flexion over 90 degrees, so a segment bends a
+# The contactpose paper's normalisation: a digit's input is its mean flexion over 90 degrees, so a segment bends a
 # quarter of the human digit's summed flexion (input 1 = 4 x 67.5 = 3 x 90 degrees).
 joint_map:
   human:
