@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 
 from bench.harness import Figure, benchmark, best_of, figure
-from graspflow.io.artifacts import Provenance, Table, write_tables
+from graspflow.io.artifacts import Provenance, Table
+from graspflow.io.commit import write_tables
 from graspflow.io.markers import check_markers
 from graspflow.io.qualisys import read_qualisys_header, read_qualisys_tsv
 

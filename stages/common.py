@@ -1,4 +1,5 @@
-"""What every stage command shares: progress bars, printing an execution, the error handler, the one-stage app."""
+"""What every stage command shares: progress bars, printing an execution, the error handler, which joint angles a
+posture stage reads."""
 
 from __future__ import annotations
 
@@ -6,14 +7,13 @@ import functools
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated
 
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from graspflow.errors import GraspflowError
-from graspflow.pipeline.contract import Stage, TableInput
+from graspflow.pipeline.contract import TableInput
 from graspflow.pipeline.runner import Execution
 
 EXIT_USER_ERROR = 2
@@ -78,38 +78,6 @@ def user_errors(command: Callable) -> Callable:
             sys.exit(130)
 
     return wrapper
-
-
-def single_stage_app(stage: Stage) -> typer.Typer:
-    """The ``grasp-<stage> CONFIG`` command for one stage."""
-    app = typer.Typer(add_completion=False, help=stage.help, rich_markup_mode=None)
-
-    @app.command(help=stage.help)
-    @user_errors
-    def command(
-        config: Annotated[Path, typer.Argument(help="YAML config file; the stage reads its own section.")],
-        quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars or summaries.")] = False,
-        if_stale: Annotated[
-            bool,
-            typer.Option(
-                "--if-stale", help="Skip the stage when its artifacts are up to date (as graspflow run does)."
-            ),
-        ] = False,
-    ) -> None:
-        from stages.registry import PIPELINE, load
-
-        cfg = load(config)
-        if getattr(cfg, stage.name) is None:
-            raise GraspflowError(f"{config}: no '{stage.name}:' section, nothing for grasp-{stage.name} to do")
-        PIPELINE.run(
-            cfg,
-            [stage.name],
-            force=not if_stale,
-            progress=progress_bars(quiet),
-            report=reporter(quiet, PIPELINE.folders(cfg)),
-        )
-
-    return app
 
 
 def joint_angles_input(config, source: str = "auto"):

@@ -10,7 +10,7 @@ from graspflow.decompose.run import DECOMPOSE_TABLES, multimodal_tables, postura
 from graspflow.errors import InputError
 from graspflow.io.artifacts import read_provenance, read_table
 from graspflow.pipeline.contract import FileInput, Input, Outputs, Stage, StageContext, StageResult, TableInput
-from stages.common import joint_angles_input, single_stage_app
+from stages.common import joint_angles_input
 
 
 def _postures_input(config) -> TableInput:
@@ -82,8 +82,3 @@ STAGE = Stage(
         "angles as a second source), temporal_*, multimodal_table1/2 and figures."
     ),
 )
-app = single_stage_app(STAGE)
-
-
-def main() -> None:
-    app()

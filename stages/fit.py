@@ -5,11 +5,10 @@ from __future__ import annotations
 from graspflow.errors import ArtifactError
 from graspflow.fit.config import FitConfig
 from graspflow.fit.figures import angle_traces, residual_per_marker
-from graspflow.fit.run import FIT_TABLES, fit_markers
+from graspflow.fit.run import FIT_TABLES, MODELS_FOLDER, fit_markers
 from graspflow.fit.static import KEYPOINT_TABLES, fit_keypoints
 from graspflow.hand.mjcf import to_mjcf
 from graspflow.pipeline.contract import Outputs, Stage, StageContext, StageResult, TableInput
-from stages.common import single_stage_app
 
 TRACE_JOINTS = ["thumb_cmc_abd", "index_mcp_flex", "index_pip_flex", "middle_mcp_flex", "little_pip_flex"]
 
@@ -38,7 +37,9 @@ def run(ctx: StageContext) -> StageResult:
         )
         tables.update(result.tables)
         summary += result.summary
-        files = {f"models/{subject}.xml": to_mjcf(m, name=f"hand_{subject}") for subject, m in result.models.items()}
+        files = {
+            f"{MODELS_FOLDER}/{subject}.xml": to_mjcf(m, name=f"hand_{subject}") for subject, m in result.models.items()
+        }
     if ctx.section.keypoints and has["keypoints"]:
         executor = ctx.section.executor
         result = fit_keypoints(ctx.read("ingest", "keypoints"), workers=getattr(executor, "workers", 1))
@@ -54,7 +55,7 @@ STAGE = Stage(
     reads=reads,
     writes=Outputs(
         tables=FIT_TABLES + KEYPOINT_TABLES,
-        files=("models/*.xml",),
+        files=(f"{MODELS_FOLDER}/*.xml",),
     ),
     run=run,
     figures={
@@ -68,8 +69,3 @@ STAGE = Stage(
         "(keypoint_angles, keypoint_residuals)."
     ),
 )
-app = single_stage_app(STAGE)
-
-
-def main() -> None:
-    app()

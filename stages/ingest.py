@@ -5,7 +5,6 @@ from __future__ import annotations
 from graspflow.ingest.build import INGEST_TABLES, ingest, source_files
 from graspflow.ingest.config import IngestConfig
 from graspflow.pipeline.contract import FileInput, Outputs, Stage, StageContext, StageResult
-from stages.common import single_stage_app
 
 
 def reads(config) -> list[FileInput]:
@@ -30,8 +29,3 @@ STAGE = Stage(
         "joint_angles, icub_grasp), validate them, cut them into trials and write <run_dir>/ingest/*.parquet."
     ),
 )
-app = single_stage_app(STAGE)
-
-
-def main() -> None:
-    app()

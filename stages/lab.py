@@ -1,12 +1,12 @@
-"""graspflow lab: generate the virtual lab's recordings (the embedded default data) with ground truth.
+"""grasp-lab: generate the virtual lab's recordings (the embedded default data) with ground truth.
 
-The lab is a stage like the others, except that its folder is ``lab.out_dir`` (the recordings the
-ingest sources point at) instead of ``<run_dir>/lab``.
+The lab is a stage like the others; its folder is ``lab.out_dir`` (the recordings the ingest sources point
+at) instead of ``<run_dir>/lab``, so the runner runs it before the stages that read files there.
 """
 
 from __future__ import annotations
 
-from graspflow.lab.build import LAB_CODE_VERSION, LAB_FILES, LAB_TABLES, generate_lab
+from graspflow.lab.build import LAB_FILES, LAB_TABLES, generate_lab
 from graspflow.lab.config import LabConfig
 from graspflow.pipeline.contract import Outputs, Stage, StageContext, StageResult
 
@@ -19,7 +19,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="lab",
-    code_version=LAB_CODE_VERSION,
+    code_version="9",  # the generated files change for the same config
     section=LabConfig,
     reads=lambda config: [],
     writes=Outputs(tables=LAB_TABLES, files=LAB_FILES),

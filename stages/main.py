@@ -12,6 +12,7 @@ from rich.table import Table as RichTable
 from graspflow.errors import GraspflowError
 from graspflow.io.artifacts import describe
 from graspflow.report.config import ReportConfig
+from stages.commands import run_stage
 from stages.common import console, progress_bars, reporter, user_errors
 from stages.registry import PIPELINE, PLANNED, load
 
@@ -54,15 +55,6 @@ def run(
     _check_stage_name(until, "--until")
     if only and until:
         raise GraspflowError("--only and --until exclude each other")
-    # The ingest sources name files the lab writes: generate them before the whole config is validated.
-    early = load(config, only=("run_dir", "seed", "lab"))
-    executions = []
-    if early.lab is not None and only in (None, "lab"):
-        executions += _run(early, ["lab"], force=force, quiet=quiet)
-    if only == "lab":
-        if early.lab is None:
-            raise GraspflowError(f"{config}: no stage to run (no section for lab)")
-        return
     cfg = load(config)
     if only:
         plan = [only] if getattr(cfg, only) is not None else []
@@ -70,12 +62,9 @@ def run(
         plan = PIPELINE.upstream_of(until, cfg) if getattr(cfg, until) is not None else []
     else:
         plan = PIPELINE.order(cfg)
-    plan = [name for name in plan if name != "lab"]
-    if not plan and executions:
-        return
     if not plan:
         raise GraspflowError(f"{config}: no stage to run (no section for {only or until or 'any stage'})")
-    executions += _run(cfg, plan, force=force, quiet=quiet)
+    executions = _run(cfg, plan, force=force, quiet=quiet)
     if not any(e.ran for e in executions):
         console.print("nothing to do: every stage is up to date")
 
@@ -87,13 +76,13 @@ def report(
     force: Annotated[bool, typer.Option("--force", help="Rewrite the report even if it is up to date.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No summary lines.")] = False,
 ) -> None:
-    """Write <run_dir>/reports/index.html and summary.md from the artifacts that exist; runs no other stage."""
-    cfg = load(config)
-    if cfg.report is None:  # the report's defaults when the config has no section of its own
-        cfg = cfg.model_copy(update={"report": ReportConfig()})
-    _run(cfg, ["report"], force=force, quiet=quiet)
+    """Write <run_dir>/reports/index.html and summary.md from the artifacts that exist; runs no other stage (the
+    report's defaults where the config has no section of its own)."""
+    run_stage(config, "report", force=force, quiet=quiet, default_section=True)
     if not quiet:
-        console.print(f"report: {PIPELINE.folders(cfg)['report'] / 'index.html'}", markup=False)
+        cfg = load(config)
+        folder = PIPELINE.stages["report"].output_dir(cfg.model_copy(update={"report": cfg.report or ReportConfig()}))
+        console.print(f"report: {folder / 'index.html'}", markup=False)
 
 
 @app.command()
@@ -104,10 +93,7 @@ def lab(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines.")] = False,
 ) -> None:
     """Generate the virtual lab's recordings (C3D, ContactPose JSON, iCub text, ...) with ground truth."""
-    cfg = load(config, only=("run_dir", "seed", "lab"))
-    if cfg.lab is None:
-        raise GraspflowError(f"{config}: no 'lab:' section, nothing for graspflow lab to do")
-    _run(cfg, ["lab"], force=force, quiet=quiet)
+    run_stage(config, "lab", force=force, quiet=quiet)
 
 
 @app.command()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from graspflow.errors import InputError
+from graspflow.fit.run import MODELS_FOLDER
 from graspflow.io.artifacts import Table
 from graspflow.map.config import MapConfig
 from graspflow.map.figures import FIGURES
@@ -22,12 +23,21 @@ from graspflow.map.run import (
     map_synergies,
     retarget_errors,
 )
-from graspflow.pipeline.contract import FileInput, Input, Outputs, Stage, StageContext, StageResult, TableInput
+from graspflow.pipeline.contract import (
+    FileInput,
+    Input,
+    Outputs,
+    Stage,
+    StageContext,
+    StageFileInput,
+    StageResult,
+    TableInput,
+)
 from graspflow.postures.joints import recorded_joints
 from graspflow.robot.hand import load_hand
 from graspflow.robot.human import HumanHand
 from graspflow.robot.registry import LEFT, hand_spec, locate_model
-from stages.common import joint_angles_input, single_stage_app
+from stages.common import joint_angles_input
 
 POLICY_TABLES = ("temporal_primitives", "temporal_milestones", "temporal_policy")
 RENDERED = "renders/human_beside_robot.png"
@@ -55,7 +65,8 @@ def reads(config) -> list[Input]:
     items: list[Input] = [
         joint_angles_input(config, cfg.source),
         TableInput("ingest", "trials"),
-        TableInput("fit", "calibration"),  # its subjects' models are fit/models/<subject>.xml
+        TableInput("fit", "calibration"),
+        StageFileInput("fit", MODELS_FOLDER),  # the calibrated hands, fit/models/<subject>.xml
     ]
     if cfg.synergies is not None:
         items.append(TableInput("decompose", "synergies", required=False))
@@ -77,7 +88,7 @@ def run(ctx: StageContext) -> StageResult:
     source = joint_angles_input(ctx.config, cfg.source)
     angles = ctx.read(source.stage, source.table)
     trials = ctx.read("ingest", "trials")
-    models_dir = ctx.input_path(TableInput("fit", "calibration")).parent / "models"
+    models_dir = ctx.input_path(StageFileInput("fit", MODELS_FOLDER))
     joints, _ = recorded_joints(angles)
     subjects = sorted(set(angles["subject"].astype(str)))
     humans = {}
@@ -181,8 +192,3 @@ STAGE = Stage(
         "retarget_errors and figures."
     ),
 )
-app = single_stage_app(STAGE)
-
-
-def main() -> None:
-    app()

@@ -12,7 +12,6 @@ from graspflow.sim.figures import FIGURES
 from graspflow.sim.run import HandSource, grasp_grid
 from graspflow.sim.snapshots import snapshot_sheet
 from graspflow.sim.sweeps import sweep_table
-from stages.common import single_stage_app
 
 SNAPSHOTS = "renders/snapshots.png"
 
@@ -115,8 +114,3 @@ STAGE = Stage(
         "need and the hands' models; writes <run_dir>/simulate/grasps, sweeps and figures."
     ),
 )
-app = single_stage_app(STAGE)
-
-
-def main() -> None:
-    app()

@@ -11,7 +11,7 @@ from graspflow.taxonomy.config import TaxonomyConfig
 from graspflow.taxonomy.figures import FIGURES
 from graspflow.taxonomy.references import load_references
 from graspflow.taxonomy.run import TAXONOMY_TABLES, build_taxonomy
-from stages.common import joint_angles_input, single_stage_app
+from stages.common import joint_angles_input
 
 
 def _truth_input(config) -> Input:
@@ -74,8 +74,3 @@ STAGE = Stage(
         "assignments, scores (k-means, GMM and PCA baselines) and figures."
     ),
 )
-app = single_stage_app(STAGE)
-
-
-def main() -> None:
-    app()

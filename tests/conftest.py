@@ -10,6 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 REPO = Path(__file__).resolve().parents[1]
+# A stage that reads another stage's output without declaring it fails the run (graspflow.pipeline.reads).
+os.environ["GRASPFLOW_CHECK_READS"] = "1"
 
 
 def _shared_root() -> Path:

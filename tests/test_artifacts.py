@@ -16,7 +16,8 @@ import pytest
 
 from graspflow.errors import ArtifactError
 from graspflow.io import artifacts
-from graspflow.io.artifacts import Column, Provenance, Table, read_provenance, read_table, write_tables
+from graspflow.io.artifacts import Column, Provenance, Table, read_provenance, read_table
+from graspflow.io.commit import write_tables
 
 
 def _prov(outputs, **kw):
@@ -107,7 +108,8 @@ def test_unreadable_artifact_is_a_user_error(tmp_path):
 
 WRITER = textwrap.dedent("""
     import sys, numpy as np, pandas as pd
-    from graspflow.io.artifacts import Provenance, Table, write_tables
+    from graspflow.io.artifacts import Provenance, Table
+    from graspflow.io.commit import write_tables
     folder = sys.argv[1]
     prov = Provenance("ingest", "0", "1", "c", {}, ("big",))
     n = 3_000_000

@@ -209,4 +209,4 @@ def test_console_script_exit_code_and_no_traceback(tmp_path):
     proc = subprocess.run([exe, str(config)], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "Traceback" not in proc.stderr
-    assert "ingest.sources[0].path: no such file or folder" in proc.stderr
+    assert "missing.c3d: not found (an input of the ingest stage)" in proc.stderr

@@ -30,10 +30,6 @@ BAD_CONFIGS = [
     ("decompose:\n  methods: [pca, lda]\n", r"decompose\.methods\[1\]: .*'pca'"),
     ("ingest:\n  sources:\n    - kind: c4d\n      path: rec.tsv\n", r"ingest\.sources\[0\]: .*'c4d'.*'c3d'"),
     (
-        "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: nothere.tsv\n",
-        r"ingest\.sources\[0\]\.path: no such file or folder: .*nothere\.tsv",
-    ),
-    (
         "ingest:\n  sources:\n    - kind: qualisys_tsv\n      path: rec.tsv\n      session: two\n",
         r"ingest\.sources\[0\]\.session: .*integer.*got 'two'",
     ),
@@ -71,6 +67,23 @@ def test_bad_config_gives_one_line_naming_file_and_key(tmp_path, tsv, text, mess
     assert "\n" not in line
     assert line.startswith(f"{path}: ")
     assert __import__("re").search(message, line), line
+
+
+def test_a_missing_input_file_is_the_runner_s_one_line_before_any_stage_runs(tmp_path, runner):
+    """Config loading checks types and shapes; whether a file is there is checked through the stages' declared
+    inputs, before the first stage runs (a file a lab stage of the same run will write is not missing)."""
+    from stages.main import app
+
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        f"run_dir: {tmp_path / 'run'}\ningest:\n  sources:\n    - kind: qualisys_tsv\n      path: nothere.tsv\n"
+    )
+    assert load_config(path).ingest.sources[0].path == tmp_path / "nothere.tsv"
+    result = runner.invoke(app, ["run", str(path)])
+    assert result.exit_code == 2
+    line = result.output.strip()
+    assert "\n" not in line and line.endswith("nothere.tsv: not found (an input of the ingest stage)"), line
+    assert not (tmp_path / "run").exists()
 
 
 def test_missing_config_file(tmp_path):

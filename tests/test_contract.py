@@ -155,3 +155,25 @@ def test_two_runs_on_one_run_folder_do_not_interleave(project):
     assert first.returncode == 0, err
     assert out.split("\n")[:2] == ["ingest ran", "toy ran"]
     assert _run(project / "c.yaml")["toy"].ran is False
+
+
+def test_a_stage_that_reads_an_undeclared_artifact_fails_the_run(project):
+    """A stage reading another stage's table it did not declare: the run stops with one line naming the file and
+    the stage, and the stage commits nothing (the tests run with GRASPFLOW_CHECK_READS=1)."""
+    from graspflow.errors import ArtifactError
+    from graspflow.io.artifacts import read_table
+    from graspflow.pipeline.contract import Outputs, Stage, StageResult
+    from graspflow.pipeline.runner import Pipeline
+
+    def sneaky(ctx):
+        read_table(ctx.folders["ingest"] / "trials.parquet")  # declared nothing
+        return StageResult({})
+
+    config = toy_stage.load_config(_config(project), toy_stage.Config)
+    toy_stage.PIPELINE.run(config, ["ingest"])
+    stage = Stage(name="toy", code_version="1", section=toy_stage.ToyConfig, reads=lambda c: [],
+                  writes=Outputs(tables=()), run=sneaky)  # fmt: skip
+    pipeline = Pipeline([toy_stage.PIPELINE.stages["ingest"], stage])
+    with pytest.raises(ArtifactError, match=r"trials\.parquet: the toy stage read it without declaring it as an input"):
+        pipeline.run(config, ["toy"])
+    assert not [p for p in (config.run_dir / "toy").rglob("*") if p.is_file()]

@@ -285,7 +285,7 @@ def test_paper_values_naming_a_table_no_stage_writes_fail_in_one_line(report_run
     root, _, _ = report_run
     bad = tmp_path / "values.yaml"
     bad.write_text(
-        "- id: made_up\n  seed: '000'\n  location: Table 9\n  quantity: q\n  unit: ''\n"
+        "- id: made_up\n  paper: eigenspaces\n  location: Table 9\n  quantity: q\n  unit: ''\n"
         "  ours: {stage: taxonomy, table: eigenspaces_v2, column: size}\n"
         "  values: [{label: a, where: {}, value: 1}]\n"
     )
@@ -319,7 +319,7 @@ def test_the_packaged_paper_values_match_the_stage_declarations_and_decompose_s_
     with pytest.raises(ConfigError, match="reduce 'average' is not one of"):
         path = tmp_path / "bad-reduce.yaml"
         path.write_text(
-            "- {id: x, seed: '000', location: l, quantity: q, unit: '', "
+            "- {id: x, paper: eigenspaces, location: l, quantity: q, unit: '', "
             "ours: {stage: fit, table: residuals, column: a, reduce: average}, values: []}\n"
         )
         load_paper_values(path)

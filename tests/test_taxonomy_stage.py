@@ -140,7 +140,7 @@ def test_unknown_reference_set_is_a_one_line_config_error(lab_angles, runner, tm
     assert result.exit_code == 2
     line = result.stderr.strip().splitlines()[-1]
     assert line.startswith(f"error: {config}: taxonomy.references: ")
-    assert "'cutkosky1998' is neither a built-in set ['cutkosky1989'] nor a file" in line
+    assert "'cutkosky1998' is neither a built-in set ['cutkosky1989'] nor a YAML file" in line
     assert not (tmp_path / "run").exists()
 
 

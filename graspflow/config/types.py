@@ -27,18 +27,6 @@ def _resolve(value: Path, info: ValidationInfo) -> Path:
     return Path(os.path.normpath(expanded))
 
 
-def _exists(value: Path) -> Path:
-    if not value.exists():
-        raise ValueError(f"no such file or folder: {value}")
-    return value
-
-
-def _is_file(value: Path) -> Path:
-    if not value.is_file():
-        raise ValueError(f"no such file: {value}" if not value.exists() else f"not a file: {value}")
-    return value
-
-
+# A path only: whether it exists is the runner's question, through the stage's declared inputs, when the run
+# starts (a file the lab stage will write does not exist while the config loads).
 ResolvedPath = Annotated[Path, AfterValidator(_resolve)]
-ExistingPath = Annotated[Path, AfterValidator(_resolve), AfterValidator(_exists)]
-ExistingFile = Annotated[Path, AfterValidator(_resolve), AfterValidator(_is_file)]

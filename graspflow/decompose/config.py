@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field, PositiveFloat, PositiveInt
 
-from graspflow.config.types import ExistingFile, StrictModel
+from graspflow.config.types import ResolvedPath, StrictModel
 from graspflow.postures.joints import JointChoice
 
 JOINTS_HELP = "all: every joint recorded in every trial; inner: those without the wrist; or a list of joint names"
@@ -53,7 +53,7 @@ class TemporalConfig(StrictModel):
 class MultimodalConfig(StrictModel):
     """The multimodal paper on a multimodal table (the lab's cups, or a file of the same columns)."""
 
-    path: ExistingFile
+    path: ResolvedPath
     methods: list[Literal["kmeans", "pca", "nmf", "nmfsc"]] = Field(["kmeans", "pca", "nmf", "nmfsc"])
     components: list[PositiveInt | Literal["all"]] = Field([50, 100, 150, 200, 250, "all"])
     predict_components: list[PositiveInt] = Field([150, 250], description="Table 2 is computed for these")

@@ -29,6 +29,9 @@ IDENTITY = ["subject", "session", "trial"]
 FIT_TABLES = ("joint_angles", "residuals", "calibration")
 
 
+MODELS_FOLDER = "models"  # the fit's folder of calibrated hands as MJCF, <subject>.xml
+
+
 @dataclass
 class FitResult:
     tables: dict[str, Table]

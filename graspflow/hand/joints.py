@@ -1,6 +1,6 @@
 """Joint and keypoint names that every stage and table shares.
 
-Joint names follow ``<digit>_<joint>_<motion>`` (DESIGN.md, "Hand models and joint names").
+Joint names follow ``<digit>_<joint>_<motion>`` (docs/joints.md lists every set).
 """
 
 from __future__ import annotations

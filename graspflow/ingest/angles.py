@@ -65,7 +65,7 @@ def _check_joint_names(joints: list[str], where: str) -> None:
             f"{where}: {names} is not a graspflow joint name"
             if len(unknown) == 1
             else f"{where}: {names} are not graspflow joint names",
-            hint=f"did you mean '{close[0]}'?" if close else "see the joint names in DESIGN.md",
+            hint=f"did you mean '{close[0]}'?" if close else "the joint names are listed in docs/joints.md",
         )
 
 

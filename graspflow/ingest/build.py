@@ -253,14 +253,15 @@ def _ingest_icub(source: ICubGraspSource, name: str, out: Collector) -> str:
 
 
 def source_files(config: IngestConfig) -> list[Path]:
-    """Every file the ingest section reads, in a stable order (for provenance and staleness)."""
+    """Every file or folder the ingest section reads, in a stable order (for provenance and staleness): a
+    ContactPose or iCub source's path, a file or a folder, is one input, hashed as a whole."""
     files: list[Path] = []
     for source in config.sources:
         if isinstance(source, ContactPoseSource):
-            files += find_annotation_files(source.path)
+            files.append(source.path)
             files += [source.index] if source.index else []
         elif isinstance(source, ICubGraspSource):
-            files += find_icub_files(source.path)
+            files.append(source.path)
         else:
             files.append(source.path)
             table = getattr(getattr(source, "segmentation", None), "path", None)

@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, PositiveFloat, model_validator
 
-from graspflow.config.types import ExistingFile, ExistingPath, StrictModel
+from graspflow.config.types import ResolvedPath, StrictModel
 
 
 # --- trial segmentation ---------------------------------------------------------------------------
@@ -39,7 +39,7 @@ class TrialsTable(StrictModel):
     """A CSV with columns ``start_s, end_s`` and optionally ``trial, object, intent, label``."""
 
     kind: Literal["table"]
-    path: ExistingFile
+    path: ResolvedPath
 
 
 SEGMENTATION_KINDS = ("whole", "fixed", "table")
@@ -52,7 +52,7 @@ AngleUnits = Literal["deg", "rad"]
 # --- sources ---------------------------------------------------------------------------------------
 class _Source(StrictModel):
     name: str | None = Field(None, description="label of this source in logs; default: file name")
-    path: ExistingPath
+    path: ResolvedPath
     subject: str | None = Field(None, description="subject id; default from the file where it has one")
     session: int = Field(1, ge=0)
     object: str | None = None
@@ -104,7 +104,7 @@ class ContactPoseSource(_Source):
     """ContactPose ``annotations.json`` files: one file, or a folder searched recursively."""
 
     kind: Literal["contactpose"]
-    index: ExistingFile | None = Field(None, description="datapoints.json: which grasps exist")
+    index: ResolvedPath | None = Field(None, description="datapoints.json: which grasps exist")
     hands: tuple[Literal["left", "right"], ...] = ("left", "right")
 
 
@@ -153,7 +153,7 @@ class JointAnglesSource(_TimeSeriesSource):
     sensors: dict[ColumnKey, str] | list[str] | None = Field(
         None, description="like columns, but naming raw sensors that the calibration table turns into joints"
     )
-    calibration: ExistingFile | None = Field(None, description="table: subject, joint, sensor, gain, offset")
+    calibration: ResolvedPath | None = Field(None, description="table: subject, joint, sensor, gain, offset")
     scale: dict[str, float] = Field({}, description="joint -> factor: angle = scale * value + offset")
     offset: dict[str, float] = Field({}, description="joint -> offset added after scale (source units)")
     header: bool = Field(True, description="text tables: the first row names the columns")

@@ -1,12 +1,13 @@
 """The artifact store: every Parquet read and write in graspflow goes through here.
 
-Layout and rules (DESIGN.md, "Artifacts"):
+Layout and rules (README, "Artifacts"):
 
 - one table per file, ``<run_dir>/<stage>/<table>.parquet``, written with zstd and byte-stream-split
   encoding for float columns (it makes float32 marker positions compress about twice as well);
 - provenance as JSON under the schema metadata key ``graspflow``;
 - all outputs of one stage (tables, figures, files) are committed together by
-  :mod:`graspflow.io.commit`, so a failing or killed stage leaves the previous artifacts unchanged.
+  :mod:`graspflow.io.commit` (which builds on this module), so a failing or killed stage leaves the previous
+  artifacts unchanged.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import secrets
+import sys
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
@@ -142,14 +144,6 @@ def write_table_file(path: str | Path, name: str, table: Table, provenance: Prov
     return path
 
 
-def write_tables(stage_dir: str | Path, tables: Mapping[str, Table], provenance: Provenance) -> dict[str, Path]:
-    """Commit ``tables`` alone into ``stage_dir``, all or nothing (see :mod:`graspflow.io.commit`)."""
-    from graspflow.io.commit import Staging, commit
-
-    commit(Staging(stage_dir), tables, provenance)
-    return {name: artifact_path(stage_dir, name) for name in tables}
-
-
 def _with_extra(provenance: Provenance, extra: Mapping[str, Any]) -> Provenance:
     merged = dict(provenance.extra)
     merged.update(extra)
@@ -165,11 +159,18 @@ def _parquet_errors(path: Path) -> Iterator[None]:
         raise ArtifactError(f"{path}: not a readable Parquet artifact ({exc})") from exc
 
 
+def announce_read(path: str | Path) -> None:
+    """Raise the ``open`` audit event for a file that C code (Arrow, ezc3d, MuJoCo) is about to read, as Python's
+    ``open`` would: the runner's check of undeclared reads sees it."""
+    sys.audit("open", str(path), "rb", 0)
+
+
 def read_table(path: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
     """Read an artifact as a DataFrame (optionally only some columns)."""
     path = Path(path)
     if not path.is_file():
         raise ArtifactError(f"{path}: artifact not found", hint="run the stage that writes it first")
+    announce_read(path)
     with _parquet_errors(path):
         return pq.read_table(path, columns=columns).to_pandas()
 
@@ -177,6 +178,7 @@ def read_table(path: str | Path, columns: list[str] | None = None) -> pd.DataFra
 def read_provenance(path: str | Path) -> dict[str, Any]:
     """The provenance block of an artifact (empty dict if the file carries none)."""
     path = Path(path)
+    announce_read(path)
     with _parquet_errors(path):
         schema = pq.read_schema(path)
     raw = (schema.metadata or {}).get(METADATA_KEY)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from graspflow.errors import ArtifactError
-from graspflow.io.artifacts import PARQUET_SUFFIX, Provenance, Table, ensure_writable, write_table_file
+from graspflow.io.artifacts import PARQUET_SUFFIX, Provenance, Table, artifact_path, ensure_writable, write_table_file
 from graspflow.io.hashing import sha256_file
 
 COMMIT_RECORD = "graspflow-commit.json"
@@ -166,3 +166,9 @@ def _prune(folder: Path, stale: set[str], tables: Mapping[str, Table]) -> None:
         while parent != folder and parent.is_dir() and not any(parent.iterdir()):
             parent.rmdir()
             parent = parent.parent
+
+
+def write_tables(stage_dir: str | Path, tables: Mapping[str, Table], provenance: Provenance) -> dict[str, Path]:
+    """Commit ``tables`` alone into ``stage_dir``, all or nothing."""
+    commit(Staging(stage_dir), tables, provenance)
+    return {name: artifact_path(stage_dir, name) for name in tables}

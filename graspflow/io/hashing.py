@@ -29,6 +29,20 @@ def sha256_file(path: str | Path) -> str:
     return _FILE_HASHES[key]
 
 
+def sha256_tree(path: str | Path) -> str:
+    """sha256 of a folder as a whole: of each file's path relative to it and its sha256, in sorted order."""
+    root = Path(path)
+    digest = hashlib.sha256()
+    for file in sorted(p for p in root.rglob("*") if p.is_file()):
+        digest.update(f"{file.relative_to(root).as_posix()}\0{sha256_file(file)}\n".encode())
+    return digest.hexdigest()
+
+
+def sha256_path(path: str | Path) -> str:
+    """:func:`sha256_file` of a file, :func:`sha256_tree` of a folder."""
+    return sha256_tree(path) if Path(path).is_dir() else sha256_file(path)
+
+
 def canonical_json(value: Any) -> str:
     """JSON with sorted keys and no whitespace: equal values give equal text, whatever the YAML layout."""
     return json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=True, default=str)

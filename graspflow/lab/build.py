@@ -38,7 +38,6 @@ from graspflow.lab.grasp_types import grasp_types
 from graspflow.lab.icub import simulate_demonstrations
 from graspflow.lab.mocap import sample_subject, select_objects, simulate_session
 
-LAB_CODE_VERSION = "9"  # bump whenever the generated files change for the same config
 _STREAMS = ("mocap", "contactpose", "icub", "cups", "glove")
 LAB_TABLES = (
     "mocap/truth_angles",

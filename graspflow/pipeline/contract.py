@@ -37,7 +37,17 @@ class FileInput:
     required: bool = True
 
 
-Input = TableInput | FileInput
+@dataclass(frozen=True)
+class StageFileInput:
+    """A file or folder (hashed as a whole) in another stage's output folder: the fit's calibrated hand models
+    (``models``), a stage's commit record (what it wrote, with sha256 and wall time)."""
+
+    stage: str
+    relative: str
+    required: bool = True
+
+
+Input = TableInput | FileInput | StageFileInput
 
 
 @dataclass(frozen=True)
@@ -127,6 +137,8 @@ class StageContext:
     folders: Mapping[str, Path]  # every registered stage -> its output folder
     staging: Staging
     progress: Callable[[str, int | None], Callable[[Iterator], Iterator]]
+    declared: Mapping[str, tuple[str, ...]] = field(default_factory=dict)  # every stage -> the tables it writes
+    configured: tuple[str, ...] = ()  # the config's stages, in the order the runner runs them
 
     @property
     def section(self):
@@ -153,4 +165,6 @@ class StageContext:
 def resolve_input(item: Input, folders: Mapping[str, Path]) -> Path:
     if isinstance(item, FileInput):
         return Path(item.path)
+    if isinstance(item, StageFileInput):
+        return folders[item.stage] / item.relative
     return artifact_path(folders[item.stage], item.table)

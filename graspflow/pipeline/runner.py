@@ -21,8 +21,18 @@ from pathlib import Path
 import graspflow
 from graspflow.errors import ArtifactError, GraspflowError
 from graspflow.io.artifacts import Provenance, ensure_writable
-from graspflow.io.commit import Staging, commit
-from graspflow.pipeline.contract import FileInput, Input, Stage, StageContext, TableInput, draw_figures, resolve_input
+from graspflow.io.commit import COMMIT_RECORD, Staging, commit, read_commit
+from graspflow.pipeline.contract import (
+    FileInput,
+    Input,
+    Stage,
+    StageContext,
+    StageFileInput,
+    TableInput,
+    draw_figures,
+    resolve_input,
+)
+from graspflow.pipeline.reads import declared_reads
 from graspflow.pipeline.staleness import input_hashes, why_stale
 
 LOCK_FILE = ".graspflow.lock"
@@ -44,6 +54,17 @@ class Execution:
     summary: list[str] = field(default_factory=list)
     rows: dict[str, int] = field(default_factory=dict)
     wall_s: float = 0.0
+
+
+def _recorded_outputs(paths) -> list[Path]:
+    """The outputs listed in the commit records among ``paths``: a stage that declares another's record reads
+    what it lists (the report's figures), whose sha256 the record holds."""
+    out = []
+    for path in paths:
+        if Path(path).name == COMMIT_RECORD and Path(path).is_file():
+            record = read_commit(Path(path).parent) or {}
+            out += [Path(path).parent / relative for relative in record.get("outputs", {})]
+    return out
 
 
 class Pipeline:
@@ -75,11 +96,13 @@ class Pipeline:
                 upstream = self.stages.get(item.stage)
                 if upstream is None or item.table not in upstream.writes.tables:
                     raise ValueError(f"stage {name} reads {item.stage}/{item.table}, which no stage declares")
+            elif isinstance(item, StageFileInput) and item.stage not in self.stages:
+                raise ValueError(f"stage {name} reads {item.stage}/{item.relative}, and {item.stage} is no stage")
         return items
 
     def producer(self, item: Input, config, folders: Mapping[str, Path]) -> str | None:
         """The stage that writes an input: a table's stage, or the stage whose folder holds a file."""
-        if isinstance(item, TableInput):
+        if isinstance(item, TableInput | StageFileInput):
             return item.stage
         path = Path(item.path)
         for name in self.configured(config):
@@ -178,7 +201,11 @@ class Pipeline:
         with folder_lock(folder) if not folder.is_relative_to(config.run_dir) else nullcontext():
             staging = Staging(folder)
             try:
-                result = stage.run(StageContext(config, stage, folders, staging, progress))
+                declared = {other: s.writes.tables for other, s in self.stages.items()}
+                context = StageContext(config, stage, folders, staging, progress, declared, tuple(self.order(config)))
+                others = [folders[n] for n in self.configured(config) if n != name and folders[n] != folder]
+                with declared_reads(name, others, [*paths.values(), *_recorded_outputs(paths.values())]):
+                    result = stage.run(context)
                 frames = {table: item.frame for table, item in result.tables.items()}
                 for relative, text in result.files.items():
                     staging.write_text(relative, text)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from graspflow.errors import ArtifactError
 from graspflow.io.commit import COMMIT_RECORD, read_commit
-from graspflow.io.hashing import sha256_file
+from graspflow.io.hashing import sha256_file, sha256_path
 
 
 def why_stale(
@@ -58,5 +58,5 @@ def why_stale(
 
 
 def input_hashes(paths: Mapping[str, Path]) -> dict[str, str | None]:
-    """sha256 of each input that exists (``None`` for those that do not)."""
-    return {name: sha256_file(path) if path.is_file() else None for name, path in paths.items()}
+    """sha256 of each input that exists, a file or a folder as a whole (``None`` for those that do not)."""
+    return {name: sha256_path(path) if path.exists() else None for name, path in paths.items()}

@@ -14,6 +14,7 @@ import numpy as np
 from graspflow.errors import InputError
 from graspflow.hand.mjcf import to_mjcf
 from graspflow.hand.model import HandGeometry, HandModel
+from graspflow.io.artifacts import announce_read
 from graspflow.robot.registry import DIGITS
 
 PALM_BODY = "wrist_dev"
@@ -38,6 +39,7 @@ class HumanHand:
 
     @classmethod
     def from_file(cls, path: Path) -> HumanHand:
+        announce_read(path)
         try:
             model = mujoco.MjModel.from_xml_path(str(path))
         except Exception as exc:

@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import Field, PositiveFloat, PositiveInt, ValidationInfo, field_validator
 
-from graspflow.config.types import ExistingFile, StrictModel
+from graspflow.config.types import ResolvedPath, StrictModel
 from graspflow.postures.joints import JointChoice
 
 BUILT_IN_REFERENCES = Path(__file__).parent / "references"
@@ -73,7 +73,7 @@ class TaxonomyConfig(StrictModel):
     references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
     naming: NamingSettings = NamingSettings()
     pca_components: PositiveInt = Field(5, description="the PCA baseline of the eigenspaces paper's Fig. 5")
-    truth: Literal["none", "lab", "lab/mocap", "lab/glove"] | ExistingFile = Field(
+    truth: Literal["none", "lab", "lab/mocap", "lab/glove"] | ResolvedPath = Field(
         "none",
         description="grasp types and family dimensions to score against: the lab stage's (lab: its mocap data "
         "set's, else its glove's; lab/mocap, lab/glove), or a Parquet table with columns grasp_type and dimension",
@@ -82,14 +82,15 @@ class TaxonomyConfig(StrictModel):
     @field_validator("references")
     @classmethod
     def _known_references(cls, value: str, info: ValidationInfo) -> str:
-        """A built-in set's name stays a name; a file is resolved against the config's folder."""
+        """A built-in set's name stays a name; a YAML file is resolved against the config's folder (the runner
+        checks that it exists, as it does every declared input)."""
         built_in = sorted(p.stem for p in BUILT_IN_REFERENCES.glob("*.yaml"))
         if value in built_in:
             return value
+        if not value.endswith((".yaml", ".yml")):
+            raise ValueError(f"{value!r} is neither a built-in set {built_in} nor a YAML file")
         path = Path(value).expanduser()
         base = (info.context or {}).get("base_dir")
         if not path.is_absolute() and base is not None:
             path = Path(base) / path
-        if not path.is_file():
-            raise ValueError(f"{value!r} is neither a built-in set {built_in} nor a file")
         return str(path.resolve())
