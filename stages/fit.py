@@ -41,8 +41,7 @@ def run(ctx: StageContext) -> StageResult:
             f"{MODELS_FOLDER}/{subject}.xml": to_mjcf(m, name=f"hand_{subject}") for subject, m in result.models.items()
         }
     if ctx.section.keypoints and has["keypoints"]:
-        executor = ctx.section.executor
-        result = fit_keypoints(ctx.read("ingest", "keypoints"), workers=getattr(executor, "workers", 1))
+        result = fit_keypoints(ctx.read("ingest", "keypoints"), executor=ctx.section.executor)
         tables.update(result.tables)
         summary += result.summary
     return StageResult(tables, summary, files)

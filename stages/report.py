@@ -30,6 +30,8 @@ def reads(config) -> list[Input]:
         for stage, tables in SECTION_TABLES.get(section, {}).items():
             items += [TableInput(stage, table, required=False) for table in tables]
             items.append(StageFileInput(stage, COMMIT_RECORD, required=False))
+    # The environment table shows every configured stage's wall time and versions.
+    items += [StageFileInput(name, COMMIT_RECORD, required=False) for name in config.sections() if name != "report"]
     if "real" in cfg.sections and cfg.real_recordings is not None:
         for stage, tables in REAL_TABLES.items():
             folder = cfg.real_recordings / stage

@@ -117,3 +117,52 @@ def test_section_hash_ignores_layout_and_defaults_but_not_values(tmp_path, tsv):
     ha, hb, hc = (load_config(p).section_sha256("ingest") for p in (a, b, c))
     assert ha == hb
     assert ha != hc
+
+
+# Settings that several sections carry, and the sections (as JSON-schema definitions) that carry them: each must
+# have one default everywhere. per_subject is not among them: decompose pools the postures of all subjects by
+# default and the taxonomy, as the eigenspaces paper, builds one per subject.
+SHARED_SETTINGS = {
+    "workers": ["JoblibExecutor"],
+    "executor": ["FitConfig", "SimulateConfig"],
+    "hands": ["MapConfig", "SimulateConfig"],
+    "menagerie_root": ["MapConfig", "SimulateConfig"],
+    "models": ["MapConfig", "SimulateConfig"],
+    "exclude_labels": ["MapConfig", "PostureSelection", "KeypointPostures", "TaxonomyConfig"],
+    "frames_per_movement": ["PostureSelection", "KeypointPostures", "TaxonomyConfig"],
+    "joints": ["PostureSelection", "KeypointPostures", "TaxonomyConfig"],
+    "sources": ["PostureSelection", "KeypointPostures", "TaxonomyConfig"],
+}
+
+
+def test_each_shared_setting_has_one_default_in_the_json_schema():
+    import json
+
+    from graspflow.sim.pull import PullSettings
+    from graspflow.sim.scene import CLEARANCE_M
+    from stages.registry import Config
+
+    schema = Config.model_json_schema()
+    definitions = schema["$defs"]
+    for setting, owners in SHARED_SETTINGS.items():
+        defaults = set()
+        for owner in owners:
+            spec = definitions[owner]["properties"][setting]
+            assert "default" in spec, f"{owner}.{setting} has no default"
+            defaults.add(json.dumps(spec["default"], sort_keys=True))
+        assert len(defaults) == 1, f"{setting}: defaults {sorted(defaults)} in {owners}"
+    # The trial's constants: the config's defaults are the library's.
+    pull = definitions["PullOptions"]["properties"]
+    assert pull["rate_n_per_s"]["default"] == PullSettings.rate_n_per_s
+    assert pull["max_force_n"]["default"] == PullSettings.max_force_n
+    assert definitions["SimulateConfig"]["properties"]["clearance_m"]["default"] == CLEARANCE_M
+
+
+def test_map_and_simulate_reject_the_same_hand_lists():
+    from graspflow.map.config import MapConfig
+    from graspflow.sim.config import SimulateConfig
+
+    for model in (MapConfig, SimulateConfig):
+        for hands, message in (([], "name at least one hand"), (["shadow", "r2d2"], "unknown hand 'r2d2'")):
+            with pytest.raises(ValueError, match=message):
+                model(hands=hands)

@@ -29,6 +29,11 @@ class RootConfig(StrictModel):
     # Set by load_config, not by the YAML file.
     source_file: Path | None = Field(None, exclude=True)
 
+    def sections(self) -> list[str]:
+        """The stage sections this config has, in the order the stages are registered."""
+        names = [name for name in type(self).model_fields if name not in RootConfig.model_fields]
+        return [name for name in names if getattr(self, name) is not None]
+
     def section_sha256(self, section: str) -> str:
         """sha256 of one validated section in canonical form (defaults filled in, paths resolved)."""
         value = getattr(self, section)

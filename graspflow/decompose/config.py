@@ -7,14 +7,13 @@ from typing import Literal
 from pydantic import Field, PositiveFloat, PositiveInt
 
 from graspflow.config.types import ResolvedPath, StrictModel
+from graspflow.postures.config import JOINTS_HELP, PostureRows
 from graspflow.postures.joints import JointChoice
-
-JOINTS_HELP = "all: every joint recorded in every trial; inner: those without the wrist; or a list of joint names"
 
 Method = Literal["pca", "ica", "nmf", "nmfsc", "kmeans"]
 
 
-class PostureSelection(StrictModel):
+class PostureSelection(PostureRows):
     source: Literal["auto", "joint_angles", "keypoint_angles"] = Field(
         "auto", description="joint_angles (fit's, or ingest's without a fit stage), or fit's keypoint_angles"
     )
@@ -22,11 +21,7 @@ class PostureSelection(StrictModel):
         "final",
         description="final posture of each grasp, N frames per grasp movement (the eigenspaces paper), or all frames",
     )
-    frames_per_movement: PositiveInt = 20
-    exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
     per_subject: bool = Field(False, description="one decomposition per subject instead of pooled")
-    joints: JointChoice = Field("all", description=JOINTS_HELP)
-    sources: list[str] | None = Field(None, description="ingest sources whose trials are decomposed; default all")
 
 
 class KeypointPostures(PostureSelection):

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from graspflow.config.executors import DaskExecutor, JoblibExecutor, map_jobs
 from graspflow.fit.calibration import calibrate
 from graspflow.fit.config import CalibrationSettings
 from graspflow.fit.ik import initial_posture
@@ -87,19 +88,23 @@ def _final_postures(model: HandModel, points: np.ndarray, first: np.ndarray, rot
 
 
 def fit_keypoints(
-    keypoints: pd.DataFrame, *, frames_per_participant: int = 30, max_nfev: int = 40, workers: int = 1
+    keypoints: pd.DataFrame,
+    *,
+    frames_per_participant: int = 30,
+    max_nfev: int = 40,
+    executor: JoblibExecutor | DaskExecutor | None = None,
 ) -> StaticFit:
-    """Angles of every valid hand in ``keypoints`` (the ingest table); participants in parallel."""
-    from joblib import Parallel, delayed
-
+    """Angles of every valid hand in ``keypoints`` (the ingest table); participants in parallel on the executor
+    (None: one after the other in this process)."""
+    executor = executor or JoblibExecutor(workers=1)
     points = _hand_points(keypoints)
     groups = [np.flatnonzero(keypoints.index.isin(rows.index)) for _, rows in keypoints.groupby("subject", sort=False)]
-    run = Parallel(n_jobs=workers)
-    first = run(delayed(_calibrate_participant)(points[g], frames_per_participant, max_nfev) for g in groups)
+    first = map_jobs(executor, _calibrate_participant, [(points[g], frames_per_participant, max_nfev) for g in groups])
     mean_rotation = float(np.mean(np.concatenate([q[:, _rotation_index(m)] for m, q in first])))
-    final = run(
-        delayed(_final_postures)(model, points[g], q, mean_rotation)
-        for (model, q), g in zip(first, groups, strict=True)
+    final = map_jobs(
+        executor,
+        _final_postures,
+        [(model, points[g], q, mean_rotation) for (model, q), g in zip(first, groups, strict=True)],
     )
     angle_rows, residual_rows = [], []
     joints = first[0][0].tree.index(CONTACTPOSE23)

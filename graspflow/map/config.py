@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt, field_validator
+from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt
 
-from graspflow.config.types import ResolvedPath, StrictModel
-from graspflow.robot.registry import known_hands
+from graspflow.config.types import StrictModel
+from graspflow.postures.config import NOT_GRASPS
+from graspflow.robot.config import RobotHands
 
 Method = Literal["joint", "position", "vector"]
 
@@ -55,15 +56,10 @@ class KeypointSettings(StrictModel):
     max_grasps: PositiveInt | None = Field(300, description="grasp hands mapped, thinned evenly (None: all)")
 
 
-class MapConfig(StrictModel):
-    hands: list[str] = Field(["shadow", "allegro", "leap", "icub", "rbo3"], description="hands of the registry")
+class MapConfig(RobotHands):
     methods: list[Method] = Field(["joint", "position", "vector"])
     source: Literal["auto", "fit", "ingest"] = Field("auto", description="whose joint_angles are mapped")
-    exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
-    menagerie_root: ResolvedPath | None = Field(
-        None, description="a Menagerie checkout (else $MENAGERIE_ROOT, else the mujoco-menagerie package)"
-    )
-    models: dict[str, ResolvedPath] = Field({}, description="hand -> a model file used instead of Menagerie's")
+    exclude_labels: list[str] = Field(list(NOT_GRASPS), description="trial labels that are not grasps")
     solver: SolverSettings = SolverSettings()
     vector: VectorSettings = VectorSettings()
     synergies: SynergySettings | None = SynergySettings()
@@ -73,14 +69,3 @@ class MapConfig(StrictModel):
     keypoints: KeypointSettings | None = KeypointSettings()
     figure_grasps: PositiveInt = Field(10, description="grasps drawn human beside robot")
     render: bool = Field(True, description="also render those grasps with MuJoCo (needs EGL or OSMesa)")
-
-    @field_validator("hands")
-    @classmethod
-    def _known(cls, hands: list[str]) -> list[str]:
-        known = known_hands()
-        unknown = [h for h in hands if h not in known]
-        if unknown:
-            raise ValueError(f"unknown hand {unknown[0]!r} (known: {', '.join(known)})")
-        if not hands:
-            raise ValueError("name at least one hand")
-        return hands

@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    Field,
+    NonNegativeFloat,
+    PositiveFloat,
+    PositiveInt,
+    model_validator,
+)
 
 from graspflow.config.executors import Executor, JoblibExecutor
-from graspflow.config.types import ResolvedPath, StrictModel
-from graspflow.robot.registry import known_hands
-from graspflow.sim.objects import CATALOGUE, KINAESTHETIC_OBJECTS
+from graspflow.config.types import StrictModel
+from graspflow.robot.config import RobotHands
+from graspflow.sim.objects import CATALOGUE, KINAESTHETIC_OBJECTS, check_friction
+from graspflow.sim.pull import PullSettings
+from graspflow.sim.scene import CLEARANCE_M
+
+Friction = Annotated[float, AfterValidator(check_friction)]
 
 
 class ObjectEntry(StrictModel):
@@ -18,12 +29,14 @@ class ObjectEntry(StrictModel):
     shape: Literal["box", "cylinder", "sphere", "capsule", "ellipsoid"]
     size: list[float] = Field(description="half sizes in metres (cylinder: radius, half height)")
     mass: float = Field(description="kg")
-    friction: float = 0.8
+    friction: Friction = 0.8
 
 
 class PullOptions(StrictModel):
-    rate_n_per_s: PositiveFloat = 20.0
-    max_force_n: PositiveFloat = Field(100.0, description="a grip that holds this gets it as its slip force")
+    rate_n_per_s: PositiveFloat = PullSettings.rate_n_per_s
+    max_force_n: PositiveFloat = Field(
+        PullSettings.max_force_n, description="a grip that holds this gets it as its slip force"
+    )
     rollout: bool = Field(
         False, description="roll the six pulls out together with mujoco.rollout instead of stepping each (same grades)"
     )
@@ -45,7 +58,7 @@ class SweepOptions(StrictModel):
     objects: list[str] = Field(["cuboid"], description="catalogue names or names in simulate.custom")
     mode: Literal["enveloping", "policy"] = "policy"
     k: PositiveInt = Field(2, description="the policy's primitives (mode policy)")
-    friction: list[float] = Field([0.3, 0.6, 0.9, 1.2], description="object frictions, each in (0, 2]")
+    friction: list[Friction] = Field([0.3, 0.6, 0.9, 1.2], description="object frictions, each in (0, 2]")
     mass_kg: list[PositiveFloat] = Field([], description="object masses")
     during: Literal["trial", "pulls"] = Field(
         "trial",
@@ -53,14 +66,6 @@ class SweepOptions(StrictModel):
         "values and only the pulls see the swept one (the same grasp at another friction or mass)",
     )
     jitter: JitterOptions = JitterOptions(samples=3, position_m=0.005, angle_deg=5.0)
-
-    @field_validator("friction")
-    @classmethod
-    def _frictions(cls, values: list[float]) -> list[float]:
-        bad = [v for v in values if not 0 < v <= 2]
-        if bad:
-            raise ValueError(f"friction {bad[0]} is outside (0, 2]")
-        return values
 
 
 # Each catalogue object's grasp type, as Cutkosky (1989) would name a person's grasp of it (the contactpose paper's and
@@ -93,15 +98,14 @@ class ApproachOverride(StrictModel):
     )
 
 
-class SimulateConfig(StrictModel):
-    hands: list[str] = Field(["shadow", "allegro", "leap", "icub", "rbo3"], description="hands of the registry")
+class SimulateConfig(RobotHands):
     objects: list[str] = Field(list(KINAESTHETIC_OBJECTS), description="catalogue names or names in `custom`")
     custom: dict[str, ObjectEntry] = Field({}, description="objects of one's own (or new values for one)")
     hand_objects: dict[str, list[str]] = Field(
         {},
         description="hand -> objects only that hand grasps, after the shared ones (the contactpose paper's Fig. 7)",
     )
-    friction: float | None = Field(None, description="one friction for every object (None: each its own)")
+    friction: Friction | None = Field(None, description="one friction for every object (None: each its own)")
     modes: list[Mode] = Field(
         ["policy", "enveloping"],
         description="the kinaesthetic paper's Table I: preshape by the policy, or enveloping only; grasp_type: by the "
@@ -117,23 +121,13 @@ class SimulateConfig(StrictModel):
     approach: dict[str, ApproachOverride] = Field({}, description="object -> its own approach")
     policy_k: list[PositiveInt] = Field([3, 2, 1], description="primitives of the policies used as preshapes")
     policy_object: str = Field("cuboid", description="the object whose learned policy preshapes every grasp")
-    clearance_m: PositiveFloat = Field(0.015, description="palm to object skin at the approach")
+    clearance_m: PositiveFloat = Field(CLEARANCE_M, description="palm to object skin at the approach")
     force_scale: dict[str, PositiveFloat] = Field({}, description="hand -> the grade bands' scale (default 1)")
     pull: PullOptions = PullOptions()
     jitter: JitterOptions = Field(JitterOptions(), description="approach perturbations of the Table I grid")
     sweeps: SweepOptions | None = Field(None, description="friction and mass sweeps with success rates")
-    executor: Executor = Field(JoblibExecutor(workers=1), description="where trials run (one core: 1 worker)")
+    executor: Executor = Field(JoblibExecutor(), description="where trials run (independent jobs)")
     render: bool = Field(True, description="a snapshot per hand and object with MuJoCo (needs EGL or OSMesa)")
-    menagerie_root: ResolvedPath | None = Field(None, description="as map's (else map's, else $MENAGERIE_ROOT)")
-    models: dict[str, ResolvedPath] = Field({}, description="hand -> a model file used instead of Menagerie's")
-
-    @field_validator("hands")
-    @classmethod
-    def _known_hands(cls, hands: list[str]) -> list[str]:
-        unknown = [h for h in hands if h not in known_hands()]
-        if unknown:
-            raise ValueError(f"unknown hand {unknown[0]!r} (known: {', '.join(known_hands())})")
-        return hands
 
     @model_validator(mode="after")
     def _sweep_hands(self):
@@ -142,13 +136,6 @@ class SimulateConfig(StrictModel):
             if stray:
                 raise ValueError(f"sweeps.hands: {stray[0]!r} is not one of simulate.hands")
         return self
-
-    @field_validator("friction")
-    @classmethod
-    def _friction(cls, friction: float | None) -> float | None:
-        if friction is not None and not 0 < friction <= 2:
-            raise ValueError(f"friction {friction} is outside (0, 2]")
-        return friction
 
     def _grasped_names(self) -> list[str]:
         """The grid's objects by name: the shared ones, then each hand's own."""

@@ -36,6 +36,16 @@ CATALOGUE: dict[str, ObjectSpec] = {
 KINAESTHETIC_OBJECTS = tuple(list(CATALOGUE)[:8])
 
 
+MAX_FRICTION = 2.0  # MuJoCo takes any; above 2 no everyday surface pair grips (rubber on rubber ~1-2)
+
+
+def check_friction(friction: float) -> float:
+    """``friction`` if it is in (0, 2], else a ValueError that says so."""
+    if not 0 < friction <= MAX_FRICTION:
+        raise ValueError(f"friction {friction} is outside (0, {MAX_FRICTION:g}]")
+    return friction
+
+
 def checked(spec: ObjectSpec) -> ObjectSpec:
     """The spec, or a one-line ConfigError for a shape, size, mass or friction no trial can use."""
     if spec.shape not in SHAPES:
@@ -44,6 +54,8 @@ def checked(spec: ObjectSpec) -> ObjectSpec:
         raise ConfigError(f"simulate: object {spec.name}: a {spec.shape} takes {SIZES[spec.shape]} half sizes")
     if any(s <= 0 for s in spec.size) or spec.mass <= 0:
         raise ConfigError(f"simulate: object {spec.name}: sizes and mass must be positive")
-    if not 0 < spec.friction <= 2:
-        raise ConfigError(f"simulate: object {spec.name}: friction {spec.friction} is outside (0, 2]")
+    try:
+        check_friction(spec.friction)
+    except ValueError as exc:
+        raise ConfigError(f"simulate: object {spec.name}: {exc}") from None
     return spec

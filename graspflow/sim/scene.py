@@ -19,6 +19,7 @@ from graspflow.sim.physics import ContactSettings, apply_settings, command, obje
 
 HAND_PREFIX = "hand/"
 TABLE_TOP_Z = 0.0
+CLEARANCE_M = 0.015  # palm to object skin at the approach
 
 
 @dataclass(frozen=True)
@@ -181,7 +182,7 @@ PALM_CENTRE = np.array([0.07, 0.0, -0.015])  # where an object sits in a power g
 
 
 def approach_pose(
-    hand: RobotHand, obj: ObjectSpec, clearance_m: float = 0.015, direction: str = "side", height_m: float = 0.0
+    hand: RobotHand, obj: ObjectSpec, clearance_m: float = CLEARANCE_M, direction: str = "side", height_m: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """The palm frame (rotation, origin) that faces the object from its side (at ``height_m`` above its
     centre) or from above, the palm's centre (scaled to the hand) on the line through the object's centre
@@ -193,6 +194,6 @@ def approach_pose(
     return rotation, command(centre - rotation @ palm_point)
 
 
-def side_approach(hand: RobotHand, obj: ObjectSpec, clearance_m: float = 0.015) -> tuple[np.ndarray, np.ndarray]:
+def side_approach(hand: RobotHand, obj: ObjectSpec, clearance_m: float = CLEARANCE_M) -> tuple[np.ndarray, np.ndarray]:
     """The palm frame that faces the object from its side at mid-height (:func:`approach_pose`)."""
     return approach_pose(hand, obj, clearance_m)

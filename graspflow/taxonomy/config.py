@@ -8,7 +8,7 @@ from typing import Literal
 from pydantic import Field, PositiveFloat, PositiveInt, ValidationInfo, field_validator
 
 from graspflow.config.types import ResolvedPath, StrictModel
-from graspflow.postures.joints import JointChoice
+from graspflow.postures.config import PostureRows
 
 BUILT_IN_REFERENCES = Path(__file__).parent / "references"
 
@@ -53,21 +53,13 @@ class NamingSettings(StrictModel):
     )
 
 
-class TaxonomyConfig(StrictModel):
+class TaxonomyConfig(PostureRows):
     source: Literal["auto", "fit", "ingest"] = Field(
         "auto", description="joint_angles of the fit stage, of ingest (glove data), or fit if it exists"
-    )
-    frames_per_movement: PositiveInt = Field(
-        20, description="postures per grasp movement (the eigenspaces paper, section 2)"
     )
     window: Literal["closing", "movement"] = Field(
         "closing", description="closing: from the widest preshape to the hold; movement: from the onset"
     )
-    exclude_labels: list[str] = Field(["reference_flat"], description="trial labels that are not grasps")
-    joints: JointChoice = Field(
-        "all", description="all: every joint recorded in every trial; inner: without the wrist; or a list"
-    )
-    sources: list[str] | None = Field(None, description="ingest sources whose trials are analysed; default all")
     per_subject: bool = Field(True, description="one taxonomy per subject, as the eigenspaces paper does")
     eigenspaces: EigenspaceSettings = EigenspaceSettings()
     references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
