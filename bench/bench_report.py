@@ -11,7 +11,7 @@ from bench.harness import Figure, benchmark, default_run, figure
 
 @benchmark
 def report_build() -> list[Figure]:
-    from graspflow.report.build import write_report
+    from graspflow.report.build import report_pages
     from stages import report as report_stage
     from stages.registry import PIPELINE
 
@@ -33,7 +33,7 @@ def report_build() -> list[Figure]:
     io_seconds = time.perf_counter() - begin
     begin = time.perf_counter()
     report = report_stage.build(config, folders)
-    files = write_report(report)
+    files = report_pages(report)
     seconds = time.perf_counter() - begin
     return [
         figure(

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 from graspflow.errors import ArtifactError
 from graspflow.fit.config import FitConfig
-from graspflow.fit.figures import angle_traces, residual_per_marker
+from graspflow.fit.figures import FIGURES
 from graspflow.fit.run import FIT_TABLES, MODELS_FOLDER, fit_markers
 from graspflow.fit.static import KEYPOINT_TABLES, fit_keypoints
 from graspflow.hand.mjcf import to_mjcf
 from graspflow.pipeline.contract import Outputs, Stage, StageContext, StageResult, TableInput
-
-TRACE_JOINTS = ["thumb_cmc_abd", "index_mcp_flex", "index_pip_flex", "middle_mcp_flex", "little_pip_flex"]
 
 
 def reads(config) -> list[TableInput]:
@@ -26,7 +24,7 @@ def run(ctx: StageContext) -> StageResult:
             f"{ctx.folders['ingest']}: no markers or keypoints to fit",
             hint="the fit stage needs marker or ContactPose sources in ingest",
         )
-    tables, summary, files = {}, [], {}
+    tables, summary = {}, []
     if has["markers"]:
         result = fit_markers(
             ctx.read("ingest", "markers"),
@@ -37,14 +35,13 @@ def run(ctx: StageContext) -> StageResult:
         )
         tables.update(result.tables)
         summary += result.summary
-        files = {
-            f"{MODELS_FOLDER}/{subject}.xml": to_mjcf(m, name=f"hand_{subject}") for subject, m in result.models.items()
-        }
+        for subject, model in result.models.items():
+            ctx.output_path(f"{MODELS_FOLDER}/{subject}.xml").write_text(to_mjcf(model, name=f"hand_{subject}"))
     if ctx.section.keypoints and has["keypoints"]:
         result = fit_keypoints(ctx.read("ingest", "keypoints"), executor=ctx.section.executor)
         tables.update(result.tables)
         summary += result.summary
-    return StageResult(tables, summary, files)
+    return StageResult(tables, summary)
 
 
 STAGE = Stage(
@@ -57,10 +54,7 @@ STAGE = Stage(
         files=(f"{MODELS_FOLDER}/*.xml",),
     ),
     run=run,
-    figures={
-        "residual_per_marker": lambda t: residual_per_marker(t["residuals"]) if "residuals" in t else None,
-        "angle_traces": lambda t: angle_traces(t["joint_angles"], TRACE_JOINTS) if "joint_angles" in t else None,
-    },
+    figures=FIGURES,
     help=(
         "Calibrate each subject's hand model (bone lengths, marker offsets, soft-tissue coefficients) and "
         "identify every trial's joint angles with an EKF; reads <run_dir>/ingest/markers.parquet and trials.parquet, "

@@ -15,7 +15,7 @@ from graspflow.pipeline.contract import (
     StageResult,
     TableInput,
 )
-from graspflow.report.build import REAL_TABLES, SECTION_TABLES, build_report, write_report
+from graspflow.report.build import REAL_TABLES, SECTION_TABLES, build_report, report_pages
 from graspflow.report.config import ReportConfig
 from graspflow.report.model import Report
 from graspflow.report.values import load_paper_values
@@ -66,7 +66,9 @@ def run(ctx: StageContext) -> StageResult:
     report = build(ctx)
     summary = [f"{len(report.sections)} sections: {', '.join(s.id for s in report.sections)}"]
     summary += [f"{s.id}: {line}" for s in report.sections for line in s.missing]
-    return StageResult({}, summary, files=write_report(report))
+    for relative, text in report_pages(report).items():
+        ctx.output_path(relative).write_text(text)
+    return StageResult({}, summary)
 
 
 STAGE = Stage(

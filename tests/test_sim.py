@@ -394,10 +394,14 @@ def test_jitter_is_seeded_bounded_and_turns_about_the_object_axis(icub):
 
 
 def _sweep_config(**options):
+    from graspflow.config.executors import JoblibExecutor
     from graspflow.sim.config import JitterOptions, SimulateConfig, SweepOptions
 
     sweep = SweepOptions(mode="enveloping", jitter=JitterOptions(), **options)
-    return SimulateConfig(hands=["allegro"], objects=["cuboid"], modes=["enveloping"], sweeps=sweep)
+    in_process = JoblibExecutor(workers=1)  # the hands are loaded here, not by name in workers
+    return SimulateConfig(
+        hands=["allegro"], objects=["cuboid"], modes=["enveloping"], sweeps=sweep, executor=in_process
+    )
 
 
 def test_the_same_grasp_holds_more_with_friction_and_never_more_with_mass(menagerie_root):
@@ -460,12 +464,13 @@ def test_a_larger_forcerange_never_weakens_the_same_grasp(menagerie_root):
 def test_the_same_seed_gives_the_same_grasps_and_dask_gives_joblib_s(icub):
     from distributed import LocalCluster
 
-    from graspflow.config.executors import DaskExecutor
+    from graspflow.config.executors import DaskExecutor, JoblibExecutor
     from graspflow.sim.config import JitterOptions, SimulateConfig
     from graspflow.sim.run import HandSource, grasp_grid
 
     jitter = JitterOptions(samples=2, position_m=0.004, angle_deg=6.0)
-    cfg = SimulateConfig(hands=["icub"], objects=["cylinder"], modes=["enveloping"], jitter=jitter)
+    in_process = JoblibExecutor(workers=1)
+    cfg = SimulateConfig(hands=["icub"], objects=["cylinder"], modes=["enveloping"], jitter=jitter, executor=in_process)
     first = grasp_grid({"icub": icub}, cfg, {}, seed=4).drop(columns="wall_s")
     again = grasp_grid({"icub": icub}, cfg, {}, seed=4).drop(columns="wall_s")
     other = grasp_grid({"icub": icub}, cfg, {}, seed=5).drop(columns="wall_s")

@@ -44,7 +44,8 @@ def run(ctx: StageContext) -> StageResult:
         path.write_bytes(path.read_bytes() + b"\0")
     counts = pd.DataFrame({"trial": trials["trial"], "frames": trials["n_frames"] * cfg.scale})
     tables = {"counts": Table(counts, {"frames": Column("", "frames of the trial times scale")})}
-    return StageResult(tables, [f"{len(counts)} trials"], {"notes/scale.txt": f"{cfg.scale}\n"})
+    ctx.output_path("notes/scale.txt").write_text(f"{cfg.scale}\n")
+    return StageResult(tables, [f"{len(counts)} trials"])
 
 
 def bars(counts: pd.DataFrame):

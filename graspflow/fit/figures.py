@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from graspflow.pipeline.contract import drawn_from
 from graspflow.plotting import pyplot
 
 IDENTITY = ["subject", "session", "trial", "frame", "time_s"]
+TRACE_JOINTS = ["thumb_cmc_abd", "index_mcp_flex", "index_pip_flex", "middle_mcp_flex", "little_pip_flex"]
 
 
 def residual_per_marker(residuals: pd.DataFrame):
@@ -48,3 +50,9 @@ def angle_traces(angles: pd.DataFrame, joints: list[str], truth: pd.DataFrame | 
     np.atleast_1d(axes)[-1].set_xlabel("time in trial (s)")
     fig.tight_layout()
     return fig
+
+
+FIGURES = {
+    "residual_per_marker": drawn_from("residuals")(residual_per_marker),
+    "angle_traces": drawn_from("joint_angles")(lambda angles: angle_traces(angles, TRACE_JOINTS)),
+}

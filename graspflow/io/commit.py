@@ -35,6 +35,7 @@ class Staging:
     """A private folder inside ``folder`` where one stage run writes its outputs before the commit."""
 
     def __init__(self, folder: str | Path):
+        self.created = not Path(folder).exists()  # a failed first run leaves no empty stage folder behind
         self.folder = ensure_writable(folder)
         for leftover in self.folder.glob(f"{_STAGING_PREFIX}*"):
             # The caller holds the folder's lock, so any staging folder left here is from a killed run.
@@ -49,11 +50,6 @@ class Staging:
             raise ValueError(f"output paths are relative to the stage folder, got {relative}")
         target = self.root / relative
         target.parent.mkdir(parents=True, exist_ok=True)
-        return target
-
-    def write_text(self, relative: str | Path, text: str) -> Path:
-        target = self.path(relative)
-        target.write_text(text)
         return target
 
     def write_figure(self, relative: str | Path, figure, dpi: int = 110) -> Path:
@@ -75,6 +71,8 @@ class Staging:
 
     def discard(self) -> None:
         shutil.rmtree(self.root, ignore_errors=True)
+        if self.created and not any(self.folder.iterdir()):
+            self.folder.rmdir()
 
 
 def read_commit(folder: str | Path) -> dict[str, Any] | None:

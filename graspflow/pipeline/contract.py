@@ -67,15 +67,14 @@ class Outputs:
 
 @dataclass
 class StageResult:
-    """What a stage's run returns: tables to commit, figures drawn from them, text files, a summary.
+    """What a stage's run returns: the tables to commit (the stage's figures are drawn from them) and a summary.
 
-    Files that a stage writes itself (the lab's recordings) go through ``StageContext.output_path``
-    and are committed with these.
+    Every other file a stage writes (models, renders, the lab's recordings, the report's pages) goes to
+    ``StageContext.output_path`` and is committed with the tables.
     """
 
     tables: dict[str, Table]
     summary: list[str] = field(default_factory=list)
-    files: dict[str, str] = field(default_factory=dict)  # path relative to the stage folder -> text
 
 
 FigureFunction = Callable[[Mapping[str, pd.DataFrame]], Any]

@@ -207,8 +207,6 @@ class Pipeline:
                 with declared_reads(name, others, [*paths.values(), *_recorded_outputs(paths.values())]):
                     result = stage.run(context)
                 frames = {table: item.frame for table, item in result.tables.items()}
-                for relative, text in result.files.items():
-                    staging.write_text(relative, text)
                 for stem, figure in draw_figures(stage, frames):
                     staging.write_figure(f"figures/{stem}.png", figure)
                 undeclared = stage.writes.undeclared(list(result.tables), staging.files(), list(stage.figures))

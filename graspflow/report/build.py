@@ -53,6 +53,6 @@ def build_report(
     return Report(title, built, environment_table(artifacts, [s for s in stages if artifacts.record(s) is not None]))
 
 
-def write_report(report: Report) -> dict[str, str]:
+def report_pages(report: Report) -> dict[str, str]:
     """The report's files (relative path -> text): ``index.html`` and ``summary.md``."""
     return {"index.html": render_html(report), "summary.md": render_markdown(report)}
