@@ -259,6 +259,22 @@ fit: {{}}
     # Keypoints carry 2 mm noise on bones of 2-5 cm: measured 8 deg RMS, 2.8 mm keypoint residual.
     assert np.sqrt(np.mean(errors**2)) < 10.0
     assert np.sqrt(np.mean(angles["residual_rms_m"] ** 2)) < 0.0035
+    # The keypoint fits go through the fit's executor: a Dask scheduler gives the stage's result (to 1e-6 rad:
+    # the fits stop at a relative cost change of 1e-6, and the stage's joblib workers run one BLAS thread).
+    from distributed import LocalCluster
+
+    from graspflow.config.executors import DaskExecutor
+    from graspflow.fit.static import fit_keypoints
+
+    keypoints = read_table(tmp_path / "run" / "ingest" / "keypoints.parquet")
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        on_dask = fit_keypoints(keypoints, executor=DaskExecutor(kind="dask", address=cluster.scheduler_address))
+    np.testing.assert_allclose(
+        on_dask.tables["keypoint_angles"].frame[list(CONTACTPOSE23)].to_numpy(),
+        angles[list(CONTACTPOSE23)].to_numpy(),
+        rtol=0,
+        atol=1e-6,
+    )
 
 
 def _model_recording(model, n_frames, rate_hz, seed=0):
