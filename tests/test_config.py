@@ -123,7 +123,6 @@ def test_section_hash_ignores_layout_and_defaults_but_not_values(tmp_path, tsv):
 # have one default everywhere. per_subject is not among them: decompose pools the postures of all subjects by
 # default and the taxonomy, as the eigenspaces paper, builds one per subject.
 SHARED_SETTINGS = {
-    "workers": ["JoblibExecutor"],
     "executor": ["FitConfig", "SimulateConfig"],
     "hands": ["MapConfig", "SimulateConfig"],
     "menagerie_root": ["MapConfig", "SimulateConfig"],
