@@ -20,9 +20,9 @@ def _glove_config():
     repo = Path(__file__).resolve().parents[1]
     path = repo / "configs" / "lab_glove.yaml"
     own = {"run_dir": repo / "bench-results" / "run_glove"}
-    early = load(path, only=("run_dir", "seed", "lab")).model_copy(update=own)
-    PIPELINE.run(early, ["lab"])
-    return load(path).model_copy(update=own)
+    config = load(path).model_copy(update=own)
+    PIPELINE.run(config, ["lab"])
+    return config
 
 
 def _rms_against_truth(angles: pd.DataFrame, truth: pd.DataFrame) -> float:

@@ -80,16 +80,16 @@ def best_of(function: Callable[[], object], repeats: int = 3) -> float:
 
 
 def default_config():
-    """``configs/default.yaml``, loaded after its lab data are generated (or found current), as
+    """``configs/default.yaml``, with its lab data generated (or found current) as
     ``graspflow run`` does: a fresh clone benchmarks without an earlier run."""
     from stages.registry import PIPELINE, load
 
     repo = Path(__file__).resolve().parents[1]
     path = repo / "configs" / "default.yaml"
     own = {"run_dir": repo / "bench-results" / "run"}  # not runs/default: a reproduce-paper run may hold it
-    early = load(path, only=("run_dir", "seed", "lab")).model_copy(update=own)
-    PIPELINE.run(early, ["lab"])
-    return load(path).model_copy(update=own)
+    config = load(path).model_copy(update=own)
+    PIPELINE.run(config, ["lab"])
+    return config
 
 
 def default_run(until: str | None = None):

@@ -26,6 +26,7 @@ fit:
   calibration: {frames: 90}
   executor: {kind: joblib, workers: 2}
 taxonomy:
+  per_subject: true   # one taxonomy per subject, as the eigenspaces paper builds them
   frames_per_movement: 20
   window: closing
   joints: inner     # the eigenspaces paper's 24 inner-hand DoFs: the fit's wrist angles are left out

@@ -41,6 +41,7 @@ decompose:
   components: 5
   postures: {selection: final}
 taxonomy:
+  per_subject: true   # one taxonomy per subject, as the eigenspaces paper builds them
   frames_per_movement: 20
   window: closing
   truth: lab/glove

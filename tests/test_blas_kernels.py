@@ -162,7 +162,7 @@ decompose:
   methods: [pca, ica, nmf, nmfsc, kmeans]
   components: 5
   postures: {selection: final}
-taxonomy: {frames_per_movement: 20, window: closing, truth: lab/glove}
+taxonomy: {per_subject: true, frames_per_movement: 20, window: closing, truth: lab/glove}
 """
 
 
@@ -200,7 +200,7 @@ decompose:
   temporal: {subject: icub, primitives: 3, clusters: 5}
   multimodal: {path: {data}/cups/multimodal.parquet, components: [4, 8, all], predict_components: [8],
                max_iter: 60}
-taxonomy: {frames_per_movement: 20, window: closing, joints: inner, truth: lab}
+taxonomy: {per_subject: true, frames_per_movement: 20, window: closing, joints: inner, truth: lab}
 map: {hands: [icub, rbo3], render: false}
 simulate: {hands: [icub, rbo3], objects: [cuboid, cylinder], policy_k: [2], render: false}
 """

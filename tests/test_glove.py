@@ -52,7 +52,7 @@ def glove_run(tmp_path_factory):
         root / "run",
         "  methods: [pca, ica, nmf, nmfsc, kmeans]\n  components: 5\n  postures: {selection: all}\n"
         "  temporal: {subject: G1, primitives: 3, clusters: 5}",
-        "taxonomy: {truth: lab/glove}",
+        "taxonomy: {per_subject: true, truth: lab/glove}",
     )
     result = CliRunner().invoke(app, ["run", str(write_yaml(root / "c.yaml", text))])
     assert result.exit_code == 0, result.stderr

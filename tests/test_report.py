@@ -54,7 +54,7 @@ decompose:
   temporal: {{subject: icub, primitives: 3, clusters: 5}}
   multimodal: {{path: {data}/cups/multimodal.parquet, components: [4, 8, all], predict_components: [8],
                max_iter: 60}}
-taxonomy: {{frames_per_movement: 20, window: closing, joints: inner, truth: lab}}
+taxonomy: {{per_subject: true, frames_per_movement: 20, window: closing, joints: inner, truth: lab}}
 map: {{hands: [icub, rbo3]}}
 simulate: {{hands: [icub], objects: [cuboid], policy_k: [2]}}
 report: {{}}

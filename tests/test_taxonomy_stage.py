@@ -50,6 +50,7 @@ ingest:
     - {{kind: joint_angles, name: glove, path: {glove}, units: rad, columns: {{{mapping}}},
        time_column: time_s, subject_column: subject, trial_column: trial, label_column: grasp_type}}
 taxonomy:
+  per_subject: true
   truth: {truth or glove.parent / "grasp_types.parquet"}
   joints: inner
 {extra}"""
@@ -98,7 +99,7 @@ def test_taxonomy_stage_recovers_the_lab_grasp_types(lab_angles, runner):
 
 def test_taxonomy_without_lab_truth_scores_labels_but_not_dimensions(lab_angles, runner, tmp_path):
     _, glove = lab_angles
-    text = _config(tmp_path, glove, truth="none").replace("  truth: none\n", "  truth: none\n  per_subject: false\n")
+    text = _config(tmp_path, glove, truth="none").replace("per_subject: true", "per_subject: false")
     config = write_yaml(tmp_path / "c.yaml", text)
     result = runner.invoke(app, ["run", str(config), "--quiet"])
     assert result.exit_code == 0, result.stderr
@@ -111,7 +112,9 @@ def test_taxonomy_without_lab_truth_scores_labels_but_not_dimensions(lab_angles,
 
 def test_an_eigenspace_far_from_every_reference_is_unnamed(lab_angles, runner, tmp_path):
     _, glove = lab_angles
-    text = _config(tmp_path, glove, extra="  naming: {max_distance_deg: 1.0}\n  per_subject: false")
+    text = _config(tmp_path, glove, extra="  naming: {max_distance_deg: 1.0}").replace(
+        "per_subject: true", "per_subject: false"
+    )
     result = runner.invoke(app, ["run", str(write_yaml(tmp_path / "c.yaml", text)), "--quiet"])
     assert result.exit_code == 0, result.stderr
     spaces = read_table(tmp_path / "run" / "taxonomy" / "eigenspaces.parquet")
@@ -169,7 +172,7 @@ def test_the_taxonomy_does_not_hang_on_rounding_or_row_order(lab_angles):
     noise = np.random.default_rng(5).standard_normal((len(angles), len(GABICCINI26)))
     perturbed[list(GABICCINI26)] = angles[list(GABICCINI26)].to_numpy() * (1.0 + 1e-12 * noise)
     shuffled = angles.sample(frac=1.0, random_state=3).reset_index(drop=True)
-    cfg, references = TaxonomyConfig(joints="inner"), load_references("cutkosky1989")
+    cfg, references = TaxonomyConfig(joints="inner", per_subject=True), load_references("cutkosky1989")
     results = [build_taxonomy(a, trials, cfg, references).tables for a in (angles, perturbed, shuffled)]
     assert len(results[0]["eigenspaces"].frame) >= 6
     for other in results[1:]:

@@ -21,7 +21,6 @@ class PostureSelection(PostureRows):
         "final",
         description="final posture of each grasp, N frames per grasp movement (the eigenspaces paper), or all frames",
     )
-    per_subject: bool = Field(False, description="one decomposition per subject instead of pooled")
 
 
 class KeypointPostures(PostureSelection):

@@ -86,7 +86,9 @@ class Pipeline:
         return {name: stage.output_dir(config) for name, stage in self.stages.items()}
 
     def configured(self, config) -> list[str]:
-        return [name for name in self.stages if getattr(config, name, None) is not None]
+        """The stages whose section the config has, in the pipeline's order."""
+        sections = set(config.sections())
+        return [name for name in self.stages if name in sections]
 
     def inputs(self, name: str, config) -> list[Input]:
         stage = self.stages[name]

@@ -20,3 +20,8 @@ class PostureRows(StrictModel):
     exclude_labels: list[str] = Field(list(NOT_GRASPS), description="trial labels that are not grasps")
     joints: JointChoice = Field("all", description=JOINTS_HELP)
     sources: list[str] | None = Field(None, description="ingest sources whose trials are analysed; default all")
+    per_subject: bool = Field(
+        False,
+        description="one analysis per subject (the eigenspaces paper's taxonomies) instead of one over the "
+        "postures of all subjects pooled (the contactpose paper's synergies)",
+    )

@@ -60,7 +60,6 @@ class TaxonomyConfig(PostureRows):
     window: Literal["closing", "movement"] = Field(
         "closing", description="closing: from the widest preshape to the hold; movement: from the onset"
     )
-    per_subject: bool = Field(True, description="one taxonomy per subject, as the eigenspaces paper does")
     eigenspaces: EigenspaceSettings = EigenspaceSettings()
     references: str = Field("cutkosky1989", description="built-in reference postures or a path to a YAML file")
     naming: NamingSettings = NamingSettings()
