@@ -12,6 +12,7 @@ import scipy.io
 from graspflow.io.artifacts import read_provenance, read_table
 from graspflow.io.opensim import read_trc
 from stages.main import app
+from tests.recordings import write_bvh, write_mot, write_trc
 
 JOINTS = ["index_mcp_flex", "index_pip_flex", "middle_mcp_flex"]
 
@@ -247,18 +248,11 @@ def test_implausible_angles_get_the_hint_that_fits_the_declared_units(tmp_path, 
 
 
 # --- OpenSim ------------------------------------------------------------------------------------------
-def _write_mot(path, names, values, in_degrees="yes"):
-    lines = ["Coordinates", "version=1", f"nRows={len(values)}", f"nColumns={len(names)}", f"inDegrees={in_degrees}"]
-    lines += ["", "Units are S.I. units (second, meters, Newtons, ...)", "endheader", "\t".join(names)]
-    lines += ["\t".join(f"{v:.10f}" for v in row) for row in values]
-    path.write_text("\n".join(lines) + "\n")
-
-
 def test_opensim_mot_joint_angles_in_the_units_its_header_states(tmp_path, runner):
     rng = np.random.default_rng(5)
     time = np.arange(30) / 120.0
     values = np.column_stack([time, _angles(rng, 30, 2)])
-    _write_mot(tmp_path / "ik.mot", ["time", "mcp2_flexion", "pip2_flexion"], values)
+    write_mot(tmp_path / "ik.mot", ["time", "mcp2_flexion", "pip2_flexion"], values)
     code, stderr, table = _ingest(
         runner,
         tmp_path,
@@ -270,7 +264,7 @@ def test_opensim_mot_joint_angles_in_the_units_its_header_states(tmp_path, runne
 
 
 def test_mot_units_against_its_header_is_one_line(tmp_path, runner):
-    _write_mot(tmp_path / "ik.mot", ["time", "a"], np.array([[0.0, 0.1], [0.01, 0.2]]), in_degrees="no")
+    write_mot(tmp_path / "ik.mot", ["time", "a"], np.array([[0.0, 0.1], [0.01, 0.2]]), in_degrees="no")
     _bad(
         runner,
         tmp_path,
@@ -279,31 +273,13 @@ def test_mot_units_against_its_header_is_one_line(tmp_path, runner):
     )
 
 
-def _write_trc(path, names, xyz_mm, rate, hidden):
-    n = len(xyz_mm)
-    lines = [
-        f"PathFileType\t4\t(X/Y/Z)\t{path.name}",
-        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames",
-        f"{rate:g}\t{rate:g}\t{n}\t{len(names)}\tmm\t{rate:g}\t1\t{n}",
-        "Frame#\tTime\t" + "\t\t\t".join(names) + "\t\t",
-        "\t\t" + "\t".join(f"X{k + 1}\tY{k + 1}\tZ{k + 1}" for k in range(len(names))),
-        "",
-    ]
-    for f in range(n):
-        fields = [str(f + 1), f"{f / rate:.6f}"]
-        for m in range(len(names)):
-            fields += [""] * 3 if hidden[f, m] else [f"{v:.6f}" for v in xyz_mm[f, m]]
-        lines.append("\t".join(fields))
-    path.write_text("\n".join(lines) + "\n")
-
-
 def test_opensim_trc_markers_with_gaps(tmp_path, runner):
     rng = np.random.default_rng(6)
     names = ["wrist_r", "index_tip", "thumb_tip"]
     xyz = rng.uniform(-100, 100, (40, 3, 3)) + np.array([0.0, 0.0, 900.0])
     hidden = np.zeros((40, 3), dtype=bool)
     hidden[10:14, 1] = True
-    _write_trc(tmp_path / "hand.trc", names, xyz, 100.0, hidden)
+    write_trc(tmp_path / "hand.trc", names, xyz, 100.0, hidden)
     recording = read_trc(tmp_path / "hand.trc")
     want = np.where(hidden[:, :, None], np.nan, xyz / 1000.0)
     np.testing.assert_allclose(recording.positions_m, want, rtol=0, atol=1e-9)
@@ -317,7 +293,7 @@ def test_opensim_trc_markers_with_gaps(tmp_path, runner):
 
 
 def test_trc_with_a_wrong_marker_count_is_one_line(tmp_path, runner):
-    _write_trc(tmp_path / "h.trc", ["a", "b"], np.ones((3, 2, 3)), 100.0, np.zeros((3, 2), dtype=bool))
+    write_trc(tmp_path / "h.trc", ["a", "b"], np.ones((3, 2, 3)), 100.0, np.zeros((3, 2), dtype=bool))
     text = (tmp_path / "h.trc").read_text().replace("\t3\t2\tmm", "\t3\t5\tmm")
     (tmp_path / "h.trc").write_text(text)
     config = tmp_path / "c.yaml"
@@ -328,39 +304,10 @@ def test_trc_with_a_wrong_marker_count_is_one_line(tmp_path, runner):
 
 
 # --- BVH ----------------------------------------------------------------------------------------------
-def _write_bvh(path, frames: np.ndarray, frame_time: float):
-    """A hand skeleton as glove suits write it: a root with 6 channels, an index finger with 3 rotations each."""
-    text = """HIERARCHY
-ROOT RightHand
-{
-  OFFSET 0.0 0.0 0.0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT RightHandIndex1
-  {
-    OFFSET 0.0 9.5 0.0
-    CHANNELS 3 Zrotation Xrotation Yrotation
-    JOINT RightHandIndex2
-    {
-      OFFSET 0.0 4.0 0.0
-      CHANNELS 3 Zrotation Xrotation Yrotation
-      End Site
-      {
-        OFFSET 0.0 2.5 0.0
-      }
-    }
-  }
-}
-MOTION
-"""
-    text += f"Frames: {len(frames)}\nFrame Time: {frame_time}\n"
-    text += "\n".join(" ".join(f"{v:.9f}" for v in row) for row in frames) + "\n"
-    path.write_text(text)
-
-
 def test_bvh_rotation_channels_as_joint_angles(tmp_path, runner):
     rng = np.random.default_rng(7)
     frames = rng.uniform(-30.0, 80.0, (25, 12))
-    _write_bvh(tmp_path / "take.bvh", frames, 1 / 90)
+    write_bvh(tmp_path / "take.bvh", frames, 1 / 90)
     code, stderr, table = _ingest(
         runner,
         tmp_path,
@@ -375,7 +322,7 @@ def test_bvh_rotation_channels_as_joint_angles(tmp_path, runner):
 
 
 def test_truncated_bvh_is_one_line(tmp_path, runner):
-    _write_bvh(tmp_path / "t.bvh", np.zeros((5, 12)), 0.01)
+    write_bvh(tmp_path / "t.bvh", np.zeros((5, 12)), 0.01)
     (tmp_path / "t.bvh").write_text((tmp_path / "t.bvh").read_text().rsplit("\n", 3)[0] + "\n")
     _bad(
         runner,

@@ -124,6 +124,80 @@ def _mat_without_variable(tmp):
     )
 
 
+def _tsv_zero_rate(tmp):
+    labels, xyz = hand_markers()
+    write_qualisys_tsv(tmp / "bad.tsv", labels, xyz, rate_hz=0.0, time=np.zeros(len(xyz)), frame_time_columns=False)
+    return "kind: qualisys_tsv", "bad.tsv", r"bad\.tsv: the header's FREQUENCY is 0, expected a positive frame rate"
+
+
+def _c3d_repeated_label(tmp):
+    labels, xyz = hand_markers(50)
+    write_c3d(tmp / "bad.c3d", [labels[0], *labels[:-1]], xyz / 1000.0, 480.0)
+    return "kind: c3d", "bad.c3d", r"bad\.c3d: marker label 'hand_top' is used by markers 1, 2"
+
+
+def _c3d_corrupt_coordinate(tmp):
+    labels, xyz = hand_markers(50)
+    xyz[17, 3, 2] = 1e30  # mm: 1e27 m
+    write_c3d(tmp / "bad.c3d", labels, xyz / 1000.0, 480.0)
+    return "kind: c3d", "bad.c3d", r"bad\.c3d: marker index_tip is 1e\+27 m from the origin at frame 17"
+
+
+def _trial_before_the_recording(tmp):
+    labels, xyz = hand_markers()
+    write_qualisys_tsv(tmp / "bad.tsv", labels, xyz)
+    (tmp / "trials.csv").write_text("start_s,end_s\n-5,1.0\n")
+    return (
+        "kind: qualisys_tsv, segmentation: {kind: table, path: trials.csv}",
+        "bad.tsv",
+        r"trials\.csv: row 1: a trial starts at -5 s, before bad\.tsv starts at 0 s",
+    )
+
+
+def _valid_as_a_string(tmp):
+    joints = [[0.02 * (i % 5), 0.03 * (i // 5), 0.4] for i in range(21)]
+    hands = [{"valid": False, "joints": []}, {"valid": "false", "joints": joints}]
+    (tmp / "full7_use_mug.json").write_text(json.dumps({"hands": hands}))
+    return (
+        "kind: contactpose",
+        "full7_use_mug.json",
+        r"full7_use_mug\.json: the right hand's 'valid' is \"false\", expected true or false",
+    )
+
+
+def _icub_encoder_not_a_number(tmp):
+    from graspflow.io.icub import write_icub_grasp
+
+    encoders = np.linspace([20, 80, 10, 0, 15, 12, 15, 8, 0], [21, 82, 25, 50, 40, 70, 40, 60, 85], 5)
+    encoders[3, 4] = np.nan
+    write_icub_grasp(tmp / "cuboid_1.txt", encoders, np.full((5, 5, 12), 250.0))
+    return (
+        "kind: icub_grasp",
+        "cuboid_1.txt",
+        r"cuboid_1\.txt: encoder value nan of index_mcp_flex at time slice 3 is outside -360\.\.360",
+    )
+
+
+def _npz_cut(tmp):
+    np.savez(tmp / "glove.npz", angles=np.zeros((50, 2)))
+    data = (tmp / "glove.npz").read_bytes()
+    (tmp / "glove.npz").write_bytes(data[: len(data) // 2])
+    return (
+        "kind: joint_angles, units: deg, variable: angles, rate_hz: 100, columns: [index_mcp_flex, index_pip_flex]",
+        "glove.npz",
+        r"glove\.npz: not a readable \.npz file",
+    )
+
+
+def _mat_complex(tmp):
+    scipy.io.savemat(tmp / "glove.mat", {"angles": np.zeros((10, 2)) + 1j})
+    return (
+        "kind: joint_angles, units: deg, variable: angles, rate_hz: 100, columns: [index_mcp_flex, index_pip_flex]",
+        "glove.mat",
+        r"glove\.mat: 'angles' is a complex128 array, expected real numbers",
+    )
+
+
 CASES = [
     _truncated_c3d,
     _not_c3d,
@@ -137,6 +211,14 @@ CASES = [
     _no_valid_hand,
     _joints_not_21x3,
     _mat_without_variable,
+    _tsv_zero_rate,
+    _c3d_repeated_label,
+    _c3d_corrupt_coordinate,
+    _trial_before_the_recording,
+    _valid_as_a_string,
+    _icub_encoder_not_a_number,
+    _npz_cut,
+    _mat_complex,
 ]
 
 

@@ -54,6 +54,22 @@ BAD_CONFIGS = [
         "      segmentation: {kind: fixed, interval_s: -12}\n",
         r"ingest\.sources\[0\]\.segmentation\.interval_s: .*greater than 0",
     ),
+    (
+        "ingest:\n  sources: []\nseed: 1\ningest:\n  sources: []\n",
+        r"line 4: key 'ingest' is given twice \(first on line 1\)",
+    ),
+    ("ingest: " + "[" * 100 + "]" * 100 + "\n", r"line 1: nested more than 64 levels deep"),
+    (
+        "a: &a [x, x, x, x, x, x, x, x, x, x]\n"
+        + "".join(f"{c}: &{c} [{', '.join([f'*{p}'] * 10)}]\n" for p, c in zip("abcd", "bcde", strict=True)),
+        r"expands to more than 100,000 values",
+    ),
+    ("simulate:\n  objects: [cuboid, teapot]\n", r"simulate: unknown object 'teapot' \(known: cuboid, "),
+    (
+        "simulate:\n  objects: [mine]\n  custom: {mine: {shape: box, size: [0.02, -0.01, 0.03], mass: 0.1}}\n",
+        r"simulate: object mine: sizes and mass must be positive finite numbers",
+    ),
+    ("simulate:\n  sweeps: {objects: [teapot]}\n", r"simulate: unknown object 'teapot'"),
 ]
 
 
@@ -120,8 +136,7 @@ def test_section_hash_ignores_layout_and_defaults_but_not_values(tmp_path, tsv):
 
 
 # Settings that several sections carry, and the sections (as JSON-schema definitions) that carry them: each must
-# have one default everywhere. per_subject is not among them: decompose pools the postures of all subjects by
-# default and the taxonomy, as the eigenspaces paper, builds one per subject.
+# have one default everywhere.
 SHARED_SETTINGS = {
     "executor": ["FitConfig", "SimulateConfig"],
     "hands": ["MapConfig", "SimulateConfig"],
@@ -131,6 +146,7 @@ SHARED_SETTINGS = {
     "frames_per_movement": ["PostureSelection", "KeypointPostures", "TaxonomyConfig"],
     "joints": ["PostureSelection", "KeypointPostures", "TaxonomyConfig"],
     "sources": ["PostureSelection", "KeypointPostures", "TaxonomyConfig"],
+    "per_subject": ["PostureSelection", "KeypointPostures", "TaxonomyConfig"],
 }
 
 

@@ -16,6 +16,7 @@ import yaml
 from pydantic import Field, ValidationError, create_model
 
 from graspflow.config.types import ResolvedPath, StrictModel
+from graspflow.config.yaml_text import YamlRefused, load_yaml
 from graspflow.errors import ConfigError
 from graspflow.io.hashing import sha256_value
 
@@ -52,18 +53,16 @@ def load_config(
     model: type[RootConfig],
     *,
     cwd: Path | None = None,
-    only: tuple[str, ...] | None = None,
 ) -> RootConfig:
-    """Read and validate a config file; any problem raises :class:`ConfigError` with one line.
-
-    ``only`` validates just those top-level keys (the others are ignored), e.g. ``("seed", "lab")``
-    to generate the lab data before the sources that point into it exist.
-    """
+    """Read and validate a config file; any problem raises :class:`ConfigError` with one line."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: config file not found")
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = load_yaml(path.read_text())
+    except YamlRefused as exc:
+        where = f"line {exc.line}: " if exc.line is not None else ""
+        raise ConfigError(f"{path}: {where}{exc.problem}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}: " if mark is not None else ""
@@ -75,8 +74,6 @@ def load_config(
         raw = {}
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: the top level must be a mapping of sections, got {type(raw).__name__}")
-    if only is not None:
-        raw = {key: value for key, value in raw.items() if key in only}
     if "source_file" in raw:
         raise ConfigError(f"{path}: source_file: unknown key 'source_file'")
     try:

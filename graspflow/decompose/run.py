@@ -135,6 +135,8 @@ def posture_synergies(X: np.ndarray, joints: tuple[str, ...], cfg: DecomposeConf
                 )
         if method == "nmfsc":
             line += "; sparseness " + ", ".join(f"{v:.3f}" for v in syn.extra["sparseness"])
+        if method in ("nmf", "nmfsc") and not syn.converged:
+            line += "; stopped at its iteration cap before its tolerance (the components are its last iterate)"
         result.summary.append(line)
     rows = []
     for method, syn in result.synergies.items():

@@ -81,10 +81,7 @@ def ica_synergies(X: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, s
     model = FastICA(
         n_components=min(k, len(X) - 1, X.shape[1]), whiten="unit-variance", random_state=seed, max_iter=5000, tol=1e-10
     )
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", ConvergenceWarning)
-        sources = model.fit_transform(X)
-    converged = not any(issubclass(w.category, ConvergenceWarning) for w in caught)
+    sources, converged = _fit_transform(model, X)
     mixing = model.mixing_.T  # (k, n_joints): posture = mean + sources @ mixing
     skew = np.mean(sources**3, axis=0)
     sign = np.where(skew < 0, -1.0, 1.0)
@@ -95,6 +92,15 @@ def ica_synergies(X: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, s
     mean = model.mean_
     ranges = np.stack([_limit_range(mean, c, lower, upper, sources[:, j]) for j, c in enumerate(mixing)])
     return Synergies("ica", mean, mixing, sources, ranges, {"kurtosis": tails}, converged=converged)
+
+
+def _fit_transform(model, X: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The model's fit_transform, and whether it converged: its ConvergenceWarning goes to the stage's
+    summary rather than to the terminal."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ConvergenceWarning)
+        encodings = model.fit_transform(X)
+    return encodings, not any(issubclass(w.category, ConvergenceWarning) for w in caught)
 
 
 def _limit_range(mean, component, lower, upper, observed) -> np.ndarray:
@@ -130,12 +136,12 @@ def nmf_synergies(X: np.ndarray, k: int, lower: np.ndarray, seed: int = 0, spars
             min(k, *V.shape), sparseness_components=sparse, sparseness_encodings=None, max_iter=500, random_state=seed
         )
         method = "nmfsc"
-    H = model.fit_transform(V)
+    H, converged = _fit_transform(model, V)
     W = model.components_
     from graspflow.decompose.nmfsc import sparseness
 
     span = np.stack([np.zeros(len(W)), np.quantile(H, 0.95, axis=0)], axis=1)
-    return Synergies(method, lower.copy(), W, H, span, {"sparseness": sparseness(W, axis=1)})
+    return Synergies(method, lower.copy(), W, H, span, {"sparseness": sparseness(W, axis=1)}, converged=converged)
 
 
 def kmeans_prototypes(X: np.ndarray, k: int, seed: int = 0) -> Synergies:

@@ -178,8 +178,11 @@ def _array_content(source: JointAnglesSource) -> tuple[object, dict]:
                         f"{path}: no array '{source.variable}' in the .npz file", hint=f"it holds {', '.join(names)}"
                     )
                 return archive[source.variable], {}
-        except (OSError, ValueError) as exc:
-            raise InputError(f"{path}: not a readable .npz file ({exc})") from exc
+        except InputError:
+            raise
+        except Exception as exc:  # zipfile, zlib and numpy's format parser each fail in their own way
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            raise InputError(f"{path}: not a readable .npz file ({reason})") from exc
     value = variable_at(read_matlab(path), source.variable, path)
     if source.field is None:
         return value, {}
@@ -288,6 +291,10 @@ def to_radians(source: JointAnglesSource, pieces: list[Piece], units: str) -> tu
     never = [j for k, j in enumerate(joints) if not np.isfinite(everything[:, k]).any()]
     if never:
         raise InputError(f"{path}: joint(s) {', '.join(never)} have no value (NaN) in any frame")
+    infinite = np.isinf(everything)
+    if infinite.any():
+        frame, joint = (int(v[0]) for v in np.nonzero(infinite))
+        raise InputError(f"{path}: joint {joints[joint]} has an infinite value at frame {frame} (a gap is NaN)")
     peak = np.nanmax(np.abs(everything), initial=0.0)
     if peak > MAX_PLAUSIBLE_RAD:
         shown = f"{np.rad2deg(peak):.4g} deg" if units == "deg" else f"{peak:.4g} rad"

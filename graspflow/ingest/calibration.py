@@ -86,8 +86,12 @@ def read_calibration(path: Path, sensors: list[str], known_joints: tuple[str, ..
     )
     for column in ("gain", "offset"):
         values = pd.to_numeric(table[column], errors="coerce")
-        if values.isna().any():
-            raise InputError(f"{path}: calibration row {int(values.isna().idxmax()) + 2}: {column} is not a number")
+        bad = ~np.isfinite(values.to_numpy(np.float64))
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            raise InputError(
+                f"{path}: calibration row {row + 2}: {column} is not a finite number ({table[column].iloc[row]})"
+            )
         rows[column] = values.to_numpy(np.float64)
     unknown = sorted(set(rows["joint"]) - set(known_joints))
     if unknown:

@@ -76,6 +76,8 @@ def _from_table(time_s: np.ndarray, spec: TrialsTable, source: Path) -> list[Seg
     for column in ("start_s", "end_s"):
         if column not in table.columns:
             raise InputError(f"{path}: trials table has no '{column}' column (needs start_s, end_s)")
+    if table.empty:
+        raise InputError(f"{path}: the trials table has a header but no trials")
     starts = pd.to_numeric(table["start_s"], errors="coerce").to_numpy()
     ends = pd.to_numeric(table["end_s"], errors="coerce").to_numpy()
     if not (np.isfinite(starts).all() and np.isfinite(ends).all()):
@@ -86,6 +88,12 @@ def _from_table(time_s: np.ndarray, spec: TrialsTable, source: Path) -> list[Seg
     order = np.argsort(starts, kind="stable")
     if np.any(starts[order][1:] < ends[order][:-1]):
         raise InputError(f"{path}: trials overlap in time; each frame may belong to one trial only")
+    early = np.flatnonzero(starts < float(time_s[0]) - 1e-9)
+    if early.size:
+        raise InputError(
+            f"{path}: row {early[0] + 1}: a trial starts at {starts[early[0]]:g} s, before {source.name} starts at "
+            f"{float(time_s[0]):.6g} s"
+        )
     end_of_recording = float(time_s[0]) + _duration(time_s)
     if ends.max() > end_of_recording + 1e-9:
         raise InputError(f"{path}: a trial ends at {ends.max():g} s but {source.name} ends at {end_of_recording:.6g} s")

@@ -34,8 +34,8 @@ def check_axes(axes: list[str] | tuple[str, ...]) -> None:
 def split_array(array: object, axes: list[str] | tuple[str, ...], path: Path, what: str) -> list[ArrayTrial]:
     """The frames x joints pieces of ``array`` whose dimensions are ``axes`` (in order)."""
     values = np.asarray(array)
-    if not np.issubdtype(values.dtype, np.number) and values.dtype != bool:
-        raise InputError(f"{path}: {what} is a {values.dtype} array, expected numbers")
+    if np.iscomplexobj(values) or (not np.issubdtype(values.dtype, np.number) and values.dtype != bool):
+        raise InputError(f"{path}: {what} is a {values.dtype} array, expected real numbers")
     if values.ndim == 1 and len(axes) == 2:  # MATLAB squeezes a one-joint (or one-frame) trial
         values = values[:, None] if axes[0] == "frame" else values[None, :]
     if values.ndim != len(axes):

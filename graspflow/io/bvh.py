@@ -16,6 +16,9 @@ import pandas as pd
 
 from graspflow.errors import InputError
 
+# Rotations in degrees and positions in the file's length unit: a million of either is no motion.
+MAX_CHANNEL_VALUE = 1e6
+
 
 @dataclass(frozen=True)
 class BvhMotion:
@@ -34,7 +37,11 @@ def read_bvh(path: str | Path) -> BvhMotion:
             raise ValueError("no HIERARCHY and MOTION sections")
         frame_time = float(motion.frame_time)
         columns = {}
-        for joint in motion.get_joints_names():
+        joints = motion.get_joints_names()
+        repeated = sorted({joint for joint in joints if joints.count(joint) > 1})
+        if repeated:
+            raise InputError(f"{path}: the BVH hierarchy names joint {repeated[0]!r} more than once")
+        for joint in joints:
             names = motion.joint_channels(joint)
             if names:
                 values = np.asarray(motion.frames_joint_channels(joint, names), dtype=np.float64)
@@ -49,6 +56,13 @@ def read_bvh(path: str | Path) -> BvhMotion:
     lengths = {len(v) for v in columns.values()}
     if len(lengths) != 1 or lengths.pop() != motion.nframes:
         raise InputError(f"{path}: the BVH motion has rows of the wrong length (Frames: {motion.nframes})")
-    if not frame_time > 0:
+    if not (np.isfinite(frame_time) and frame_time > 0):
         raise InputError(f"{path}: BVH 'Frame Time' must be positive, got {frame_time}")
+    for name, values in columns.items():
+        bad = np.flatnonzero(~(np.abs(values) <= MAX_CHANNEL_VALUE))
+        if bad.size:
+            raise InputError(
+                f"{path}: channel {name} is {values[bad[0]]:g} at frame {bad[0]}: not a value a motion capture "
+                f"records (BVH has no gaps; beyond {MAX_CHANNEL_VALUE:g} is corrupt)"
+            )
     return BvhMotion(pd.DataFrame(columns), frame_time)

@@ -9,6 +9,7 @@ import numpy as np
 
 from graspflow.errors import InputError
 from graspflow.io.artifacts import announce_read
+from graspflow.io.c3d_layout import check_c3d_layout
 from graspflow.io.markers import MarkerRecording, check_time_stamps, to_metres
 
 
@@ -23,6 +24,7 @@ def read_c3d(path: str | Path, *, units: str = "auto") -> MarkerRecording:
     path = Path(path)
     try:
         announce_read(path)
+        check_c3d_layout(path)
         c3d = ezc3d.c3d(str(path))
     except (RuntimeError, OSError, ValueError) as exc:
         raise InputError(f"{path}: not a C3D file or truncated ({exc})") from exc

@@ -26,6 +26,7 @@ _FLAT_NAME = re.compile(r"^full(?P<participant>\d+)_(?P<intent>use|handoff)_(?P<
 _FOLDER_NAME = re.compile(r"^full(?P<participant>\d+)_(?P<intent>use|handoff)$")
 # A ContactPose hand spans roughly 10-25 cm from wrist to the farthest fingertip.
 _PLAUSIBLE_HAND_M = (0.04, 0.40)
+MAX_COORDINATE_M = 100.0  # ContactPose's cameras see a table top; farther is a corrupt value
 
 
 @dataclass(frozen=True)
@@ -77,25 +78,43 @@ def read_contactpose_annotation(path: str | Path) -> ContactPoseGrasp:
         raise InputError(f"{path}: {len(data['hands'])} hands, expected at most 2 (left, right)")
     hands = []
     for side, hand in zip(HAND_SIDES, data["hands"], strict=False):
-        if not hand.get("valid", False):
+        if not isinstance(hand, dict):
+            raise InputError(f"{path}: the {side} hand is a {type(hand).__name__}, expected an object")
+        if not _flag(hand, "valid", side, path, default=False):
             continue
-        joints = np.asarray(hand.get("joints"), dtype=np.float64)
+        try:
+            joints = np.asarray(hand.get("joints"), dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{path}: {side} hand joints are not a 21 x 3 array of numbers ({exc})") from exc
         if joints.shape != (N_KEYPOINTS, 3):
             raise InputError(f"{path}: {side} hand joints have shape {joints.shape}, expected (21, 3)")
         if not np.isfinite(joints).all():
             raise InputError(f"{path}: {side} hand joints contain NaN or infinite values")
+        if np.abs(joints).max() > MAX_COORDINATE_M:
+            raise InputError(
+                f"{path}: {side} hand joints reach {np.abs(joints).max():.3g} m from the camera, beyond any "
+                f"capture ({MAX_COORDINATE_M:g} m): a corrupt value"
+            )
         span = float(np.max(np.linalg.norm(joints - joints[0], axis=1)))
         if not _PLAUSIBLE_HAND_M[0] <= span <= _PLAUSIBLE_HAND_M[1]:
             raise InputError(
                 f"{path}: implausible hand size: {side} fingertips reach {span:.4g} m from the wrist "
                 "(ContactPose joints are in metres)"
             )
-        moving = hand.get("moving")
-        hands.append(HandKeypoints(side, joints, None if moving is None else bool(moving)))
+        moving = _flag(hand, "moving", side, path, default=None)
+        hands.append(HandKeypoints(side, joints, moving))
     if not hands:
         raise InputError(f"{path}: no valid hand in this grasp")
     has_moving = all("moving" in hand for hand in data["hands"])
     return ContactPoseGrasp(int(participant), str(obj), str(intent), tuple(hands), has_moving, path)
+
+
+def _flag(hand: dict, key: str, side: str, path: Path, default: bool | None) -> bool | None:
+    """A JSON boolean; the string "false" (which Python reads as true) is refused, not guessed at."""
+    value = hand.get(key, default)
+    if value is not default and not isinstance(value, bool):
+        raise InputError(f"{path}: the {side} hand's '{key}' is {json.dumps(value)}, expected true or false")
+    return value
 
 
 def find_annotation_files(path: str | Path) -> list[Path]:

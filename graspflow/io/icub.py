@@ -17,6 +17,8 @@ from graspflow.errors import InputError
 from graspflow.hand.joints import ICUB9, ICUB_FINGERS, ICUB_TAXELS_PER_FINGERTIP
 
 LINES_PER_SLICE = 7
+MAX_ENCODER_DEG = 360.0  # no motor of the hand turns a full revolution
+TAXEL_RANGE = (0.0, 255.0)  # 8-bit capacitive readings
 FIRST_LINE = "-10000"
 _FILE_NAME = re.compile(r"^(?P<object>.+)_(?P<repetition>\d+)$")
 
@@ -61,7 +63,23 @@ def read_icub_grasp(path: str | Path) -> ICubGrasp:
     encoders = np.vstack(parsed[0])
     contact = np.vstack(parsed[1])
     taxels = np.stack([np.vstack(parsed[2 + f]) for f in range(len(ICUB_FINGERS))], axis=1)
+    _check_range(path, "encoder", encoders, (-MAX_ENCODER_DEG, MAX_ENCODER_DEG), ICUB9)
+    _check_range(path, "fingertip contact", contact, TAXEL_RANGE, ICUB_FINGERS)
+    _check_range(path, "taxel", taxels.reshape(len(taxels), -1), TAXEL_RANGE, ICUB_FINGERS, per=12)
     return ICubGrasp(match["object"], int(match["repetition"]), encoders, contact, taxels, path)
+
+
+def _check_range(path: Path, what: str, values: np.ndarray, bounds, names, per: int = 1) -> None:
+    """Every value is a finite reading within the sensor's range; the message names the first that is not."""
+    low, high = bounds
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(values) | (values < low) | (values > high)
+    if bad.any():
+        row, column = (int(v[0]) for v in np.nonzero(bad))
+        raise InputError(
+            f"{path}: {what} value {values[row, column]:g} of {names[column // per]} at time slice {row} is outside "
+            f"{low:g}..{high:g}"
+        )
 
 
 def find_icub_files(path: str | Path) -> list[Path]:

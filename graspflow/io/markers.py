@@ -14,6 +14,9 @@ from graspflow.errors import InputError
 MM_PER_M = 1000.0
 # A frame of hand (and arm) markers spans a few decimetres. Far outside this band the unit is wrong.
 PLAUSIBLE_SPAN_M = (0.02, 3.0)
+# The largest motion-capture halls are some tens of metres across: a coordinate farther from the origin
+# is a corrupt value (flipped bytes, an overflowed export), not a marker.
+CAPTURE_VOLUME_M = 100.0
 
 
 @dataclass(frozen=True)
@@ -71,11 +74,28 @@ def check_time_stamps(time_s: np.ndarray, source: Path) -> None:
         )
 
 
+def check_rate(rate_hz: float, source: Path, field: str) -> float:
+    """A frame rate must be a positive finite number: time stamps and gap lengths are derived from it."""
+    if not (np.isfinite(rate_hz) and rate_hz > 0):
+        raise InputError(f"{source}: {field} is {rate_hz:g}, expected a positive frame rate")
+    return float(rate_hz)
+
+
 def check_markers(recording: MarkerRecording, declared_units: str) -> None:
-    """Reject recordings no fit could use: no frames, a marker never seen, an implausible hand size."""
+    """Reject recordings no fit could use: no frames, repeated labels, values that are neither a coordinate
+    nor a gap, a marker never seen, an implausible hand size."""
     source = recording.source
     if recording.n_frames == 0:
         raise InputError(f"{source}: the recording has zero frames")
+    check_rate(recording.rate_hz, source, "the frame rate")
+    repeated = sorted({label for label in recording.labels if recording.labels.count(label) > 1})
+    if repeated:
+        columns = [k + 1 for k, label in enumerate(recording.labels) if label == repeated[0]]
+        raise InputError(
+            f"{source}: marker label {repeated[0]!r} is used by markers {', '.join(map(str, columns))}; "
+            "each marker needs its own label"
+        )
+    _check_coordinates(recording)
     seen = np.isfinite(recording.positions_m).all(axis=2)
     never = [label for label, column in zip(recording.labels, seen.T, strict=True) if not column.any()]
     if never:
@@ -98,17 +118,43 @@ def check_markers(recording: MarkerRecording, declared_units: str) -> None:
             f"(declared units: {declared_units}); are metres declared as millimetres?",
             hint="set units: m for this source",
         )
+    _check_capture_volume(recording)
+
+
+def _check_coordinates(recording: MarkerRecording) -> None:
+    """NaN is a gap; an infinite coordinate, or one beyond any capture volume, is a corrupt value. The
+    span check runs first, so that millimetres declared as metres get their own message."""
+    xyz = recording.positions_m
+    infinite = np.isinf(xyz).any(axis=2)
+    if infinite.any():
+        frame, marker = (int(v[0]) for v in np.nonzero(infinite))
+        raise InputError(
+            f"{recording.source}: marker {recording.labels[marker]} has an infinite coordinate at frame {frame} "
+            "(a gap is NaN)"
+        )
+
+
+def _check_capture_volume(recording: MarkerRecording) -> None:
+    with np.errstate(invalid="ignore"):
+        far = (np.abs(recording.positions_m) > CAPTURE_VOLUME_M).any(axis=2)
+    if far.any():
+        frame, marker = (int(v[0]) for v in np.nonzero(far))
+        value = float(np.abs(recording.positions_m[frame, marker]).max())
+        raise InputError(
+            f"{recording.source}: marker {recording.labels[marker]} is {value:.3g} m from the origin at frame "
+            f"{frame}, beyond any capture volume ({CAPTURE_VOLUME_M:g} m): a corrupt value"
+        )
 
 
 def median_marker_span_m(positions_m: np.ndarray, max_frames: int = 2000) -> float:
     """Median over frames of the diagonal of the box that holds all visible markers."""
     step = max(1, positions_m.shape[0] // max_frames)
     sample = positions_m[::step]
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), np.errstate(over="ignore", invalid="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN frames give NaN, dropped below
         lo = np.nanmin(sample, axis=1)
         hi = np.nanmax(sample, axis=1)
-    diagonal = np.linalg.norm(hi - lo, axis=1)
+        diagonal = np.sqrt(np.sum((hi - lo) ** 2, axis=1))  # a corrupt 1e308 overflows to inf, refused later
     diagonal = diagonal[np.isfinite(diagonal)]
     return float(np.median(diagonal)) if diagonal.size else float("nan")
 

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from graspflow.errors import InputError
-from graspflow.io.markers import MarkerRecording, check_time_stamps, to_metres
+from graspflow.io.markers import MarkerRecording, check_rate, check_time_stamps, to_metres
 
 
 def _lines(path: Path) -> list[str]:
@@ -47,6 +47,7 @@ def read_trc(path: str | Path, units: str = "auto") -> MarkerRecording:
         rate = float(header["DataRate"])
     except (KeyError, ValueError) as exc:
         raise InputError(f"{path}: TRC header lacks a numeric NumMarkers and DataRate ({exc})") from exc
+    check_rate(rate, path, "the header's DataRate")
     file_units = header.get("Units", "").lower()
     chosen = file_units if units == "auto" else units
     if chosen not in ("mm", "m"):
@@ -55,6 +56,11 @@ def read_trc(path: str | Path, units: str = "auto") -> MarkerRecording:
     if len(names) != n_markers:
         raise InputError(f"{path}: the header names {len(names)} markers but NumMarkers is {n_markers}")
     rows = [line for line in lines[5:] if line.strip()]
+    declared = header.get("NumFrames", "")
+    if declared.isdigit() and int(declared) != len(rows):
+        raise InputError(
+            f"{path}: the header declares NumFrames {declared} but {len(rows)} frames are present (truncated?)"
+        )
     width = 2 + 3 * n_markers
     data = np.full((len(rows), width), np.nan)
     for r, line in enumerate(rows):

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from graspflow.errors import InputError
-from graspflow.io.markers import MarkerRecording, check_time_stamps, to_metres
+from graspflow.io.markers import MarkerRecording, check_rate, check_time_stamps, to_metres
 
 _MAX_HEADER_LINES = 200
 
@@ -59,6 +59,7 @@ def read_qualisys_tsv(path: str | Path, *, units: str = "auto") -> MarkerRecordi
         rate = float(header["FREQUENCY"][0])
     except (KeyError, IndexError, ValueError) as exc:
         raise InputError(f"{path}: no valid FREQUENCY in the header") from exc
+    check_rate(rate, path, "the header's FREQUENCY")
     has_frame_time = columns is not None and columns[:2] == ["Frame", "Time"]
     n_lead = 2 if has_frame_time else 0
     try:

@@ -189,13 +189,26 @@ def locate_model(spec: HandSpec, *, path: Path | None = None, menagerie_root: Pa
                 f"folder {source.menagerie}/)"
             )
         return candidate
+    hint = "set MENAGERIE_ROOT (or map.menagerie_root) to a Menagerie checkout, or give map.hands.<hand>.model"
     try:
         import mujoco_menagerie
 
         return Path(mujoco_menagerie.get(source.menagerie).xml(source.entry))
-    except Exception as exc:  # no package, no network, or no such entry: one line either way
+    except ImportError:
         raise InputError(
-            f"map: hand {spec.name}: the model {source.menagerie}/{source.entry}.xml is not available "
-            f"through the mujoco-menagerie package ({type(exc).__name__}: {exc})",
-            hint="set MENAGERIE_ROOT (or map.menagerie_root) to a Menagerie checkout, or give map.hands.<hand>.model",
+            f"map: hand {spec.name}: the model {source.menagerie}/{source.entry}.xml is not found: MENAGERIE_ROOT "
+            "is not set and the mujoco-menagerie package is not installed",
+            hint=hint,
+        ) from None
+    except Exception as exc:  # the package fetches a model it has not cached; offline that fails
+        if type(exc).__name__ == "DownloadError":
+            raise InputError(
+                f"map: hand {spec.name}: the model {source.menagerie}/{source.entry}.xml is not found: "
+                "MENAGERIE_ROOT is not set and the mujoco-menagerie package has no copy of it on this machine",
+                hint=hint,
+            ) from None
+        raise InputError(
+            f"map: hand {spec.name}: the mujoco-menagerie package cannot give the model "
+            f"{source.menagerie}/{source.entry}.xml ({type(exc).__name__}: {' '.join(str(exc).split())})",
+            hint=hint,
         ) from None

@@ -157,6 +157,20 @@ class SimulateConfig(RobotHands):
             raise ValueError(f"simulate.approach: {stray[0]!r} is not an object of the run")
         return self
 
+    @model_validator(mode="after")
+    def _simulable_objects(self):
+        """Every object the trials grasp is known and has a usable shape, size, mass and friction: said while
+        the config loads, before any stage runs."""
+        from graspflow.errors import ConfigError
+
+        try:
+            self.object_specs()
+            for name in self.sweeps.objects if self.sweeps is not None else ():
+                self.object_spec(name)
+        except ConfigError as exc:
+            raise ValueError(exc.message.removeprefix("simulate: ")) from None
+        return self
+
     @property
     def map_tables(self) -> list[str]:
         """The map tables the trials preshape from: robot_policies (mode policy, in the grid or the sweeps),

@@ -52,8 +52,8 @@ def checked(spec: ObjectSpec) -> ObjectSpec:
         raise ConfigError(f"simulate: object {spec.name}: unknown shape {spec.shape!r} (known: {', '.join(SHAPES)})")
     if len(spec.size) != SIZES[spec.shape]:
         raise ConfigError(f"simulate: object {spec.name}: a {spec.shape} takes {SIZES[spec.shape]} half sizes")
-    if any(s <= 0 for s in spec.size) or spec.mass <= 0:
-        raise ConfigError(f"simulate: object {spec.name}: sizes and mass must be positive")
+    if not all(0 < s < float("inf") for s in (*spec.size, spec.mass)):
+        raise ConfigError(f"simulate: object {spec.name}: sizes and mass must be positive finite numbers")
     try:
         check_friction(spec.friction)
     except ValueError as exc:
