@@ -150,6 +150,22 @@ def test_missing_model_names_the_root(tmp_path):
         load_hand("allegro", path=tmp_path / "nope.xml")
 
 
+def test_a_model_neither_under_menagerie_root_nor_cached_is_not_found(monkeypatch, tmp_path):
+    """Without MENAGERIE_ROOT the mujoco-menagerie package's cache is asked; a model it has not cached and
+    cannot fetch (an empty cache, a server that refuses: a machine offline) is "not found", never a failed
+    download."""
+    from graspflow.robot.registry import locate_model
+
+    monkeypatch.delenv("MENAGERIE_ROOT", raising=False)
+    monkeypatch.setenv("MENAGERIE_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("MENAGERIE_BASE_URL", "http://127.0.0.1:9")  # the discard port: nothing answers
+    with pytest.raises(InputError) as caught:
+        locate_model(hand_spec("allegro"))
+    message = caught.value.message
+    assert message.startswith("map: hand allegro: the model wonik_allegro/") and "is not found" in message
+    assert "download" not in message.lower() and "MENAGERIE_ROOT" in caught.value.hint
+
+
 @pytest.mark.shared
 def test_a_table_joint_the_model_lacks_is_one_line(menagerie_root):
     spec = hand_spec("allegro").model_copy(update={"fixed_joints": ("no_such_joint",)})
