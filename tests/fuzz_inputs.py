@@ -141,6 +141,37 @@ def _write_segmented_csv(path: Path, rng) -> None:
     path.write_text("start_s,end_s,label\n0.0,0.2,grasp_a\n0.25,0.55,grasp_b\n")
 
 
+def _write_parquet(path: Path, rng) -> None:
+    frame = pd.DataFrame(_angles(rng), columns=list(JOINTS))
+    frame.insert(0, "time_s", np.arange(len(frame)) / 100.0)
+    frame.to_parquet(path)
+
+
+GLOVE_SENSORS = ("s_a", "s_b", "s_c")
+
+
+def _write_glove_log(path: Path, rng) -> None:
+    """A data glove's headerless log (tick, time, raw counts) and its calibration table beside it."""
+    counts = rng.integers(40, 200, (60, len(GLOVE_SENSORS)))
+    rows = [f"{k} {k / 100:.2f} " + " ".join(map(str, c)) for k, c in enumerate(counts)]
+    path.write_text("\n".join(rows) + "\n")
+    lines = ["joint,sensor,gain,offset"] + [f"{j},{s},0.5,40" for j, s in zip(JOINTS, GLOVE_SENSORS, strict=True)]
+    path.with_name("calibration.csv").write_text("\n".join(lines) + "\n")
+
+
+def _write_glove_calibration(path: Path, rng) -> None:
+    _write_glove_log(path.with_name("glove.txt"), rng)
+
+
+def _write_contactpose_index(path: Path, rng) -> None:
+    _write_contactpose(path.with_name("full1_use_mug.json"), rng)
+    path.write_text(json.dumps({"use": {"mug": [1, 2]}, "handoff": {"mug": [1]}}))
+
+
+GLOVE = (
+    "kind: joint_angles, path: glove.txt, header: false, time_column: 1, units: deg, "
+    "sensors: {2: s_a, 3: s_b, 4: s_c}, calibration: calibration.csv"
+)
 ANGLE_COLUMNS = "columns: {" + ", ".join(f"{j}: {j}" for j in JOINTS) + "}"
 FORMATS = (
     Format("c3d", "rec.c3d", _write_c3d, "kind: c3d, path: {path}", False),
@@ -185,6 +216,22 @@ FORMATS = (
         _write_npz,
         "kind: joint_angles, path: {path}, variable: angles, units: deg, rate_hz: 100, columns: " + str(list(JOINTS)),
         False,
+    ),
+    Format(
+        "parquet",
+        "angles.parquet",
+        _write_parquet,
+        "kind: joint_angles, path: {path}, units: deg, time_column: time_s, " + ANGLE_COLUMNS,
+        False,
+    ),
+    Format("glove_log", "glove.txt", _write_glove_log, GLOVE, True),
+    Format("glove_calibration", "calibration.csv", _write_glove_calibration, GLOVE, True),
+    Format(
+        "contactpose_index",
+        "datapoints.json",
+        _write_contactpose_index,
+        "kind: contactpose, path: full1_use_mug.json, index: {path}",
+        True,
     ),
     Format(
         "trials_table",
@@ -268,6 +315,8 @@ DATA_START = {
     "mot": 9,
     "bvh": 24,
     "trials_table": 1,
+    "glove_log": 0,
+    "glove_calibration": 1,
 }
 RATE_FIELDS = {  # the header field of the frame rate (the BVH's frame time), as a pattern
     "qualisys_tsv": r"FREQUENCY\t\S+",
@@ -319,6 +368,9 @@ def text_cases(fmt: Format, text: str, rng) -> dict[str, str]:
         variant = list(lines)
         variant[3] = variant[3].replace(variant[3].split()[0], "300.0", 1)
         cases["taxel_300"] = "\r\n".join(variant)
+    if fmt.name == "contactpose_index":
+        cases["participant_text"] = json.dumps({"use": {"mug": ["one"]}})
+        cases["objects_a_list"] = json.dumps({"use": ["mug"]})
     if fmt.name == "trials_table":
         cases["header_only"] = "start_s,end_s,label\n"
         cases["starts_before_recording"] = "start_s,end_s,label\n-5.0,0.2,grasp_a\n"

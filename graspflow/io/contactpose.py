@@ -135,14 +135,18 @@ def read_contactpose_index(path: str | Path) -> pd.DataFrame:
         data = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not valid JSON ({exc})") from exc
+    layout = "expected {intent: {object: [participant, ...]}} with intents use/handoff"
     if not isinstance(data, dict) or not set(data) <= set(INTENTS):
-        raise InputError(f"{path}: expected {{intent: {{object: [participant, ...]}}}} with intents use/handoff")
-    rows = [
-        (int(p), str(obj), intent)
-        for intent, objects in data.items()
-        for obj, participants in objects.items()
-        for p in participants
-    ]
+        raise InputError(f"{path}: {layout}")
+    rows = []
+    for intent, objects in data.items():
+        if not isinstance(objects, dict) or not all(isinstance(p, list) for p in objects.values()):
+            raise InputError(f"{path}: '{intent}' is not a mapping of objects to participant lists ({layout})")
+        for obj, participants in objects.items():
+            bad = [p for p in participants if not (isinstance(p, int) and not isinstance(p, bool) and p > 0)]
+            if bad:
+                raise InputError(f"{path}: {intent}/{obj}: participant {json.dumps(bad[0])} is not a positive integer")
+            rows += [(p, str(obj), intent) for p in participants]
     return pd.DataFrame(rows, columns=["participant", "object", "intent"]).sort_values(
         ["participant", "object", "intent"], ignore_index=True
     )
