@@ -32,7 +32,7 @@ def report_build() -> list[Figure]:
     read_once()
     io_seconds = time.perf_counter() - begin
     begin = time.perf_counter()
-    report = report_stage.build(config, folders)
+    report = report_stage.build(PIPELINE.context(config, "report"))
     files = report_pages(report)
     seconds = time.perf_counter() - begin
     return [

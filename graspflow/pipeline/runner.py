@@ -85,6 +85,14 @@ class Pipeline:
         """Output folder of every registered stage (configured or not) for this config."""
         return {name: stage.output_dir(config) for name, stage in self.stages.items()}
 
+    def context(self, config, name: str, staging: Staging | None = None, progress=None) -> StageContext:
+        """What stage ``name`` sees when it runs on ``config``; without ``staging`` it can read but not write
+        (a benchmark calling a stage's parts)."""
+        declared = {other: s.writes.tables for other, s in self.stages.items()}
+        progress = progress or (lambda description, total=None: lambda items: items)
+        order = tuple(self.order(config))
+        return StageContext(config, self.stages[name], self.folders(config), staging, progress, declared, order)
+
     def configured(self, config) -> list[str]:
         """The stages whose section the config has, in the pipeline's order."""
         sections = set(config.sections())
@@ -203,8 +211,7 @@ class Pipeline:
         with folder_lock(folder) if not folder.is_relative_to(config.run_dir) else nullcontext():
             staging = Staging(folder)
             try:
-                declared = {other: s.writes.tables for other, s in self.stages.items()}
-                context = StageContext(config, stage, folders, staging, progress, declared, tuple(self.order(config)))
+                context = self.context(config, name, staging, progress)
                 others = [folders[n] for n in self.configured(config) if n != name and folders[n] != folder]
                 with declared_reads(name, others, [*paths.values(), *_recorded_outputs(paths.values())]):
                     result = stage.run(context)
