@@ -157,5 +157,64 @@ def sim_grid() -> list[Figure]:
                 f"{int(grasps['lifted'].sum())}, success {int(grasps['success'].sum())}"
             ),
             bar=600.0,
-        )
+        ),
+        *_grid_outcomes(grasps),
     ]
+
+
+# The bars a grid of grasps that hold meets: the kinaesthetic paper's eight objects minus the CD case (which
+# the paper grades 1), both Table I modes, three jittered approaches each.
+LIFT_BARS = {"shadow": 0.9, "allegro": 0.9, "leap": 0.9, "icub": 0.8}
+
+
+def _grid_outcomes(grasps) -> list[Figure]:
+    """What the grid's grasps do: each hand's lift rate, the share of starts in collision, and the simulated
+    iCub's Table I cells within one grade of the paper's."""
+    from graspflow.report.values import load_paper_values
+
+    figures = []
+    held = grasps[grasps["object"] != "cd_case"]
+    for hand, trials in held.groupby("hand", sort=True):
+        bar = LIFT_BARS.get(hand)
+        figures.append(
+            figure(
+                f"sim_lift_rate_{hand}",
+                float(trials["lifted"].mean()),
+                "share of trials",
+                higher_is_better=True,
+                baseline="the lift rate a grasp simulator should reach here (0.9; the iCub 0.8), or 1 without one",
+                baseline_value=bar or 1.0,
+                notes=f"{len(trials)} trials: the kinaesthetic paper's objects but the CD case, both Table I modes",
+                bar=bar,
+            )
+        )
+    starts = float(grasps["start_in_collision"].mean())
+    figures.append(
+        figure(
+            "sim_start_in_collision_share",
+            starts,
+            "share of trials",
+            higher_is_better=False,
+            baseline="one trial in the grid",
+            baseline_value=1.0 / len(grasps),
+            notes=f"{int(grasps['start_in_collision'].sum())} of {len(grasps)} starts overlap table or object > 1 mm",
+            bar=0.0,
+        )
+    )
+    cells = load_paper_values()["kinaesthetic_table1_grades"].values
+    ours = [value.ours.evaluate(grasps) for value in cells]
+    within = sum(abs(mine - cell.value) <= 1 for mine, cell in zip(ours, cells, strict=True))
+    nothing = sum(cell.value <= 1 for cell in cells)  # a hand that lifts nothing grades 0 everywhere
+    figures.append(
+        figure(
+            "sim_table_i_within_one",
+            float(within),
+            "cells",
+            higher_is_better=True,
+            baseline="a hand that lifts nothing (grade 0 in every cell)",
+            baseline_value=float(nothing),
+            notes=f"of the {len(cells)} Table I cells with a grade; the simulated iCub's mean grade over the jitter",
+            bar=16.0,
+        )
+    )
+    return figures

@@ -53,7 +53,10 @@ def figure(
     notes: str = "",
     bar: float | None = None,
 ) -> Figure:
-    ratio = value / baseline_value if higher_is_better else baseline_value / value
+    if higher_is_better:
+        ratio = value / baseline_value
+    else:  # a figure at zero (no start in collision) is infinitely better than any baseline above it
+        ratio = baseline_value / value if value else float("inf")
     return Figure(
         name,
         float(value),

@@ -98,7 +98,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="simulate",
-    code_version="9",
+    code_version="10",
     section=SimulateConfig,
     reads=reads,
     writes=Outputs(tables=("grasps", "sweeps"), files=(SNAPSHOTS,)),

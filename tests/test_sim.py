@@ -158,18 +158,30 @@ def test_enveloping_ends_at_the_limits_when_nothing_blocks():
 
 
 def test_the_allegro_envelops_and_lifts_the_cuboid(menagerie_root):
-    """A side approach with the hand open, then Algorithm 1: the cuboid (0.1 kg, mu 0.8) is lifted."""
+    """A side approach with the hand open, then Algorithm 1: the cuboid (0.1 kg, mu 0.8) is lifted. Six
+    servos stall on it; the paper's P (ceil(6/9 x 11 flexion servos) = 8) asks for more than the 5 cm
+    cuboid lets the hand's fingers touch, so enveloping runs on to the others' limits."""
     allegro = load_hand("allegro", menagerie_root=menagerie_root)
     rotation, origin = side_approach(allegro, CUBOID)
     result = run_trial(build_scene(allegro, CUBOID, rotation, origin), allegro, allegro.rest, TrialSettings())
-    assert result.enveloping.success and result.enveloping.stationary >= result.enveloping.needed
-    assert result.enveloping.needed == 8  # P >= ceil(6/9 x 11 flexion servos), the kinaesthetic paper's 6 of 9
+    assert result.enveloping.needed == 8 and result.enveloping.stationary >= 6
+    assert result.enveloping.ended_by == "limits" and not result.enveloping.success
     assert result.lifted and result.grade >= 2 and result.contacts >= 3
     assert 5.0 < result.weakest_n < 100.0 and result.q1 > 0
     settings, dt = TrialSettings(), 0.002
     phases = settings.preshape_s + settings.approach_s + settings.settle_s + settings.lift_s + settings.hold_s
     expected = round(phases / dt) + round(result.enveloping.seconds / dt) + sum(p.steps for p in result.pulls)
     assert abs(result.steps - expected) <= 1  # every mj_step of the trial is counted
+
+
+def test_fingers_that_close_on_nothing_are_not_an_envelope(menagerie_root):
+    """20 cm from the cuboid the Allegro's fingers close to their limits and stop there: no finger touches
+    the object, so none counts as stationary and enveloping does not report success."""
+    allegro = load_hand("allegro", menagerie_root=menagerie_root)
+    rotation, origin = side_approach(allegro, CUBOID, clearance_m=0.2)
+    result = run_trial(build_scene(allegro, CUBOID, rotation, origin), allegro, allegro.rest, TrialSettings())
+    assert not result.enveloping.success and result.enveloping.stationary == 0
+    assert result.enveloping.ended_by == "limits" and not result.lifted and result.contacts == 0
 
 
 def test_the_left_allegro_is_placed_and_lifts_the_cuboid_too(menagerie_root):

@@ -42,23 +42,33 @@ def test_only_the_pose_differs_between_approaches(hand_name, menagerie_root):
         np.testing.assert_array_equal(scene.model.body_iquat[scene.hand_base], [1.0, 0.0, 0.0, 0.0])
 
 
-def _slab_depth(model, data, geom: int, top: float, thickness: float) -> float:
-    """How far a capsule must move up or down to leave the horizontal slab between ``top - thickness`` and
-    ``top`` (0 when it is out of it), from its pose and size alone: a slab as wide as the table, whose
-    sides are farther than either."""
-    radius, half_length = model.geom_size[geom, :2]
-    reach = abs(data.geom_xmat[geom].reshape(3, 3)[2, 2]) * half_length  # the axis's vertical extent
-    centre = data.geom_xpos[geom][2]
-    up = top - (centre - reach - radius)
-    down = (centre + reach + radius) - (top - thickness)
-    return max(0.0, min(up, down))
+def _lowest_point(model, data, geom: int) -> float:
+    """The lowest point's height of a mesh, capsule, cylinder, sphere or box geom, from its pose and size."""
+    rotation, centre, size = data.geom_xmat[geom].reshape(3, 3), data.geom_xpos[geom], model.geom_size[geom]
+    kind = model.geom_type[geom]
+    if kind == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = model.geom_dataid[geom]
+        first, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        return float((model.mesh_vert[first : first + count] @ rotation.T + centre)[:, 2].min())
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return float(centre[2] - abs(rotation[2, 2]) * size[1] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:  # the rim's lowest point: the axis tilted by acos(|r_zz|)
+        return float(centre[2] - abs(rotation[2, 2]) * size[1] - size[0] * np.sqrt(1.0 - rotation[2, 2] ** 2))
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(centre[2] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(centre[2] - np.abs(rotation[2]) @ size)
+    raise AssertionError(f"geom type {kind} not covered")
 
 
-@pytest.mark.parametrize(("hand_name", "object_name"), [("rbo3", "wooden_block"), ("icub", "cd_case")])
-def test_a_capsule_through_the_table_overlaps_it_by_its_full_depth(hand_name, object_name, menagerie_root):
-    """Thumb down, these hands' thumb capsules pierce the 4 cm table. The start's table overlap
-    (``mj_geomDistance``) is at least each capsule's depth in the slab, computed from the geoms' poses
-    alone, so the start turns thumb up, where the hand overlaps the table less."""
+@pytest.mark.parametrize(
+    ("hand_name", "object_name"), [("rbo3", "wooden_block"), ("icub", "cd_case"), ("shadow", "cuboid")]
+)
+def test_a_hand_through_the_table_overlaps_it_by_its_full_depth(hand_name, object_name, menagerie_root):
+    """Thumb down, these hands reach 3-10 cm below the table top (the Shadow's distal thumb mesh 5.4 cm at
+    the cuboid). The start's table overlap (``mj_geomDistance``) is the deepest geom's depth below the
+    top, computed from the geoms' poses alone, however far below a slab's underside that would be: the
+    table is a half-space. So the start turns thumb up, where the hand overlaps the table less."""
     from graspflow.sim.scene import TABLE_TOP_Z, deepest_overlap
     from graspflow.sim.trial import TrialSettings, _clear_start, _place_hand, _turned
 
@@ -68,13 +78,11 @@ def test_a_capsule_through_the_table_overlaps_it_by_its_full_depth(hand_name, ob
     model, data = scene.model, mujoco.MjData(scene.model)
     data.qpos[scene.hand_qpos] = hand.rest
     table = scene.obstacles[1]
-    thickness = 2 * model.geom_size[table, 2]
-    capsules = [g for g in scene.hand_geoms if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
     depths = {}
     for turn in (0.0, 180.0):
         _place_hand(scene, data, *_turned(scene, turn))
-        depths[turn] = max(_slab_depth(model, data, g, TABLE_TOP_Z, thickness) for g in capsules)
-        assert deepest_overlap(scene, data, table) >= depths[turn] - 1e-6
+        depths[turn] = TABLE_TOP_Z - min(_lowest_point(model, data, g) for g in scene.hand_geoms)
+        np.testing.assert_allclose(deepest_overlap(scene, data, table), depths[turn], atol=2e-4)
     assert depths[180.0] > 0.03 and depths[180.0] > depths[0.0]
     turn = _clear_start(scene, data, TrialSettings(approach_turns_deg=(0.0, 180.0)))[2]
     assert turn == 0.0

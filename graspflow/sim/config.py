@@ -90,7 +90,9 @@ Mode = Literal["enveloping", "policy", "grasp_type", "posture"]
 class ApproachOverride(StrictModel):
     """How the hand approaches one object, where the side approach at mid-height does not suit it."""
 
-    direction: Literal["side", "top"] = Field("side", description="side: palm towards +x; top: palm down")
+    direction: Literal["auto", "side", "top"] = Field(
+        "auto", description="side: palm towards +x; top: palm down; auto: top for an object lower than it is wide"
+    )
     clearance_m: PositiveFloat | None = Field(None, description="palm to object skin (default: simulate's)")
     height_m: float = Field(0.0, description="side approach: the grasp point's height above the object's centre")
     turns_deg: list[float] | None = Field(

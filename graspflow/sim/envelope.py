@@ -6,9 +6,11 @@ less than ``x_f`` (10 degrees) over the last ``t_f / T`` commands (the kinaesthe
 so 7 commands). A force input (a soft finger's pressure) has no target angle: its step is the pressure
 that bends its joints ``c`` each in free motion, and its encoder the mean angle of its joints. The grasp
 succeeds when at least P = ceil(6/9 x n) of the n enveloping joints are stationary (the kinaesthetic paper: 6 of the
-iCub's 9). A target that reaches its limit stops rising; when all have,
-enveloping ends. Torques stay within each actuator's forcerange, so a stalled finger squeezes with a
-bounded force however far its target runs ahead.
+iCub's 9). A joint counts as stationary only while a link it moves touches the object: the paper's
+stationary joints are those the object stopped, and a finger that closed on nothing, at its limit, has
+not enveloped anything. A target that reaches its limit stops rising; when all have, enveloping ends.
+Torques stay within each actuator's forcerange, so a stalled finger squeezes with a bounded force however
+far its target runs ahead.
 """
 
 from __future__ import annotations
@@ -49,11 +51,12 @@ def envelope(
     settings: EnvelopeSettings = EnvelopeSettings(),
     ctrl_per_rad: np.ndarray | None = None,
     length_per_rad: np.ndarray | None = None,
+    object_body: int | None = None,
 ) -> EnvelopeResult:
     """Algorithm 1 on ``actuators`` (``signs`` +1 where a rising control closes the hand) from the current
     state, which ``data`` keeps. ``ctrl_per_rad`` and ``length_per_rad`` (RobotHand.closing_units; default
     1, a position servo's) turn the increment into a control step and the actuator's length into its
-    encoder angle."""
+    encoder angle. With ``object_body``, a joint is stationary only while a link it moves touches it."""
     actuators, signs = np.asarray(actuators, dtype=int), np.asarray(signs, dtype=float)
     ones = np.ones(len(actuators))
     ctrl_per_rad = ones if ctrl_per_rad is None else np.asarray(ctrl_per_rad, dtype=float)
@@ -64,6 +67,7 @@ def envelope(
     limited = model.actuator_ctrllimited[actuators].astype(bool)
     steps_per_command = max(1, round(settings.period_s / model.opt.timestep))
     history = [data.actuator_length[actuators] / length_per_rad]
+    links = None if object_body is None else _moved_links(model, data, actuators)
     target = data.ctrl[actuators].copy()
     moving = np.ones(len(actuators), dtype=bool)
     stationary = np.zeros(len(actuators), dtype=bool)
@@ -79,6 +83,8 @@ def envelope(
         if len(history) > settings.horizon_commands:
             moved = np.abs(history[-1] - history[-1 - settings.horizon_commands])
             stationary = moved < np.deg2rad(settings.threshold_deg)
+            if links is not None:
+                stationary &= _touching(model, data, links, object_body)
             if stationary.sum() >= needed:
                 ended_by = "stationary"
                 break
@@ -94,3 +100,27 @@ def envelope(
         ended_by,
         tuple(int(a) for a in actuators[stationary]),
     )
+
+
+def _moved_links(model: mujoco.MjModel, data: mujoco.MjData, actuators: np.ndarray) -> np.ndarray:
+    """(n_actuators, n_bodies): the bodies each actuator moves, its joints' bodies and everything they carry."""
+    moments = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(moments, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind)
+    moved = np.zeros((len(actuators), model.nbody), dtype=bool)
+    for row, actuator in enumerate(actuators):
+        moved[row, model.dof_bodyid[np.flatnonzero(moments[actuator])]] = True
+    for body in range(1, model.nbody):  # parents come before their children
+        moved[:, body] |= moved[:, model.body_parentid[body]] & (model.body_parentid[body] != 0)
+    return moved
+
+
+def _touching(model: mujoco.MjModel, data: mujoco.MjData, links: np.ndarray, object_body: int) -> np.ndarray:
+    """Per actuator, whether a body it moves is in contact with the object."""
+    touched = np.zeros(model.nbody, dtype=bool)
+    for k in range(data.ncon):
+        first, second = model.geom_bodyid[data.contact[k].geom1], model.geom_bodyid[data.contact[k].geom2]
+        if first == object_body:
+            touched[second] = True
+        elif second == object_body:
+            touched[first] = True
+    return (links & touched).any(axis=1)

@@ -32,6 +32,16 @@ class ObjectSpec:
     mass: float  # kg
     friction: float
 
+    def horizontal_half_sizes(self) -> tuple[float, float]:
+        """Half extents along x and y as the object stands (cylinders and capsules upright)."""
+        if self.shape in ("box", "ellipsoid"):
+            return self.size[0], self.size[1]
+        return self.size[0], self.size[0]
+
+    def lies_flat(self) -> bool:
+        """Lower than its narrowest width: a hand around it from the side would reach into the table."""
+        return self.half_height() < min(self.horizontal_half_sizes())
+
     def half_height(self) -> float:
         if self.shape in ("sphere",):
             return self.size[0]
@@ -108,8 +118,10 @@ def build_scene(
     spec = mujoco.MjSpec()
     spec.modelname = f"grasp_{obj.name}"
     apply_settings(spec, settings)
+    # The table top is a plane, a half-space to MuJoCo's collision queries: a hand geom below its top
+    # overlaps it by its full depth. (A slab would report the way out through its underside.)
     spec.worldbody.add_geom(
-        name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.4, 0.4, 0.02], pos=[0.0, 0.0, TABLE_TOP_Z - 0.02]
+        name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.4, 0.4, 0.02], pos=[0.0, 0.0, TABLE_TOP_Z]
     )
     spec.worldbody.add_light(pos=[0.0, 0.0, 1.5], dir=[0.0, 0.0, -1.0])
     body = spec.worldbody.add_body(name="object", pos=[0.0, 0.0, TABLE_TOP_Z + obj.half_height()])
@@ -181,12 +193,21 @@ TOP_APPROACH = np.column_stack([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0
 PALM_CENTRE = np.array([0.07, 0.0, -0.015])  # where an object sits in a power grasp, human palm frame (m)
 
 
+def approach_direction(obj: ObjectSpec, direction: str = "auto") -> str:
+    """``auto``: from above for an object that lies flat (:meth:`ObjectSpec.lies_flat`: a CD case, a
+    mouse), else from the side; ``side`` and ``top`` as given."""
+    if direction != "auto":
+        return direction
+    return "top" if obj.lies_flat() else "side"
+
+
 def approach_pose(
-    hand: RobotHand, obj: ObjectSpec, clearance_m: float = CLEARANCE_M, direction: str = "side", height_m: float = 0.0
+    hand: RobotHand, obj: ObjectSpec, clearance_m: float = CLEARANCE_M, direction: str = "auto", height_m: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """The palm frame (rotation, origin) that faces the object from its side (at ``height_m`` above its
-    centre) or from above, the palm's centre (scaled to the hand) on the line through the object's centre
-    and ``clearance_m`` from its skin."""
+    centre) or from above (``direction``, :func:`approach_direction`), the palm's centre (scaled to the
+    hand) on the line through the object's centre and ``clearance_m`` from its skin."""
+    direction = approach_direction(obj, direction)
     rotation = SIDE_APPROACH if direction == "side" else TOP_APPROACH
     depth = obj.size[0] if direction == "side" else obj.half_height()  # the object's half size along the approach
     centre = np.array([0.0, 0.0, TABLE_TOP_Z + obj.half_height() + (height_m if direction == "side" else 0.0)])
@@ -196,4 +217,4 @@ def approach_pose(
 
 def side_approach(hand: RobotHand, obj: ObjectSpec, clearance_m: float = CLEARANCE_M) -> tuple[np.ndarray, np.ndarray]:
     """The palm frame that faces the object from its side at mid-height (:func:`approach_pose`)."""
-    return approach_pose(hand, obj, clearance_m)
+    return approach_pose(hand, obj, clearance_m, "side")

@@ -215,7 +215,7 @@ def run_trial(
         actuators = scene.hand_actuators[[hand.actuators.index(a) for a in names]]
         signs = np.array([hand.spec.envelope[a] for a in names], dtype=float)
         units = [command(u) for u in hand.closing_units(names)]
-        enveloping = envelope(model, data, actuators, signs, settings.envelope, *units)
+        enveloping = envelope(model, data, actuators, signs, settings.envelope, *units, scene.object_body)
     mu = float(model.geom_friction[model.body_geomadr[scene.object_body], 0])
     quality = contact_quality(scene, data, mu) if hand is not None else 0.0
     if hand is not None:
