@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from typing import Annotated, Literal
 
@@ -41,4 +42,8 @@ def map_jobs(
     from joblib import Parallel, delayed
 
     runner = Parallel(n_jobs=executor.workers, return_as="generator", batch_size=1)
-    return list(progress(iter(runner(delayed(function)(*job) for job in jobs))))
+    with warnings.catch_warnings():
+        # loky replaces a worker whose memory grew (a MuJoCo scene's renderer, say) and hands its jobs to the
+        # new one; every result still comes back, so its notice is no news to the user.
+        warnings.filterwarnings("ignore", message="A worker stopped while some jobs were given", category=UserWarning)
+        return list(progress(iter(runner(delayed(function)(*job) for job in jobs))))
