@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import struct
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -19,19 +21,12 @@ def read_c3d(path: str | Path, *, units: str = "auto") -> MarkerRecording:
     Units come from ``POINT:UNITS`` unless ``units`` overrides them. A point with a negative residual
     (the C3D convention for "not reconstructed") or NaN coordinates becomes NaN.
     """
-    import ezc3d
-
     path = Path(path)
-    try:
-        announce_read(path)
-        check_c3d_layout(path)
-        c3d = ezc3d.c3d(str(path))
-    except (RuntimeError, OSError, ValueError) as exc:
-        raise InputError(f"{path}: not a C3D file or truncated ({exc})") from exc
-    header = c3d["header"]["points"]
-    point = c3d["parameters"]["POINT"]
-    labels = tuple(str(label).strip() for label in point["LABELS"]["value"])
-    points = np.asarray(c3d["data"]["points"], dtype=np.float64)  # (4, n_markers, n_frames)
+    announce_read(path)
+    check_c3d_layout(path)
+    content = _read_apart(path)
+    labels = content["labels"]
+    points = content["points"]  # (3, n_markers, n_frames)
     n_frames = points.shape[2]
     expected = _declared_frames(path)
     if n_frames == 0 or expected == 0:
@@ -41,18 +36,70 @@ def read_c3d(path: str | Path, *, units: str = "auto") -> MarkerRecording:
         raise InputError(f"{path}: truncated C3D file: the header declares {expected} frames, {n_frames} are present")
     if len(labels) != points.shape[1]:
         raise InputError(f"{path}: {len(labels)} POINT:LABELS for {points.shape[1]} points")
-    rate = float(header["frame_rate"])
+    rate = content["rate"]
     if not rate > 0:
         raise InputError(f"{path}: POINT:RATE is {rate}, expected a positive frame rate")
-    declared = units if units != "auto" else _point_units(point, path)
-    xyz = np.transpose(points[:3], (2, 1, 0))  # (n_frames, n_markers, 3)
-    residuals = c3d["data"]["meta_points"]["residuals"]  # (1, n_markers, n_frames)
-    gap = np.transpose(np.asarray(residuals)[0] < 0)  # (n_frames, n_markers)
-    xyz = xyz.copy()
-    xyz[gap] = np.nan
-    time = (int(header["first_frame"]) + np.arange(n_frames)) / rate
+    declared = units if units != "auto" else _point_units(content["units"], path)
+    xyz = np.transpose(points, (2, 1, 0)).copy()  # (n_frames, n_markers, 3)
+    xyz[np.transpose(content["residuals"][0] < 0)] = np.nan  # residuals (1, n_markers, n_frames)
+    time = (content["first_frame"] + np.arange(n_frames)) / rate
     check_time_stamps(time, path)
     return MarkerRecording(labels, to_metres(xyz, declared, path), time, rate, path)
+
+
+def _read_apart(path: Path) -> dict:
+    """What read_c3d needs of the file, read by ezc3d in a forked child process. ezc3d indexes parameters
+    by the counts other parameters state (ANALOG:SCALE by ANALOG:USED, say): a file whose parameters
+    disagree, as some writers' files do, kills the process that reads it. Here it kills the child, and
+    the user gets one line. The child hands the arrays over as .npy files (a pipe would copy them twice)."""
+    context = multiprocessing.get_context("fork")
+    with tempfile.TemporaryDirectory(prefix="graspflow-c3d-") as folder:
+        receiver, sender = context.Pipe(duplex=False)
+        child = context.Process(target=_read_into, args=(path, Path(folder), sender), daemon=True)
+        child.start()
+        sender.close()
+        try:
+            kind, content = receiver.recv()
+        except EOFError:  # the child died before it could answer
+            kind, content = "crashed", None
+        finally:
+            receiver.close()
+            child.join()
+        if kind == "crashed":
+            raise InputError(
+                f"{path}: ezc3d crashed reading this C3D file (exit {child.exitcode}), as it does when the file's "
+                "parameters contradict each other (ANALOG:USED channels but fewer ANALOG:SCALE values, say)",
+                hint="re-export the file, or convert it with another C3D tool",
+            )
+        if kind == "error":
+            raise InputError(f"{path}: not a C3D file or truncated ({content})")
+        for name in ("points", "residuals"):
+            content[name] = np.load(Path(folder) / f"{name}.npy")
+    return content
+
+
+def _read_into(path: Path, folder: Path, sender) -> None:
+    """The child's side of :func:`_read_apart`."""
+    import ezc3d
+
+    try:
+        c3d = ezc3d.c3d(str(path))
+        point = c3d["parameters"]["POINT"]
+        header = c3d["header"]["points"]
+        units = point.get("UNITS", {}).get("value", [])
+        np.save(folder / "points.npy", np.asarray(c3d["data"]["points"][:3], dtype=np.float64))  # not the ones
+        np.save(folder / "residuals.npy", np.asarray(c3d["data"]["meta_points"]["residuals"]))
+        facts = {
+            "labels": tuple(str(label).strip() for label in point["LABELS"]["value"]),
+            "rate": float(header["frame_rate"]),
+            "first_frame": int(header["first_frame"]),
+            "units": str(units[0]).strip() if len(units) else "",
+        }
+        sender.send(("ok", facts))
+    except (RuntimeError, OSError, ValueError, KeyError) as exc:
+        sender.send(("error", " ".join(str(exc).split()) or type(exc).__name__))
+    finally:
+        sender.close()
 
 
 def _declared_frames(path: Path) -> int | None:
@@ -72,9 +119,7 @@ def _declared_frames(path: Path) -> int | None:
     return max(0, last - first + 1)
 
 
-def _point_units(point, path: Path) -> str:
-    value = point.get("UNITS", {}).get("value", [])
-    units = str(value[0]).strip() if len(value) else ""
+def _point_units(units: str, path: Path) -> str:
     if not units:
         raise InputError(f"{path}: the C3D file has no POINT:UNITS", hint="set units: mm or m for this source")
     return units
