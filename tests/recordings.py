@@ -57,3 +57,52 @@ MOTION
     text += f"Frames: {len(frames)}\nFrame Time: {frame_time}\n"
     text += "\n".join(" ".join(f"{v:.9f}" for v in row) for row in frames) + "\n"
     path.write_text(text)
+
+
+def write_c3d_bytes(path, labels, xyz_mm: np.ndarray, rate: float, analog_scales: int = 2) -> None:
+    """A float C3D file (Intel order) written byte by byte after the C3D User Guide. Its ANALOG group uses
+    two channels (one sample per frame) and gives ``analog_scales`` ANALOG:SCALE and ANALOG:OFFSET values:
+    fewer than two contradict ANALOG:USED, as py-c3d 0.6.0 writes them (none)."""
+    import struct
+
+    n_frames, n_points, _ = xyz_mm.shape
+    width = max(len(label) for label in labels)
+
+    def parameter(group: int, name: str, kind: int, dims: list[int], data: bytes) -> bytes:
+        body = struct.pack("<bB", kind, len(dims)) + bytes(dims) + data + b"\x00"  # no description
+        return struct.pack("<bb", len(name), group) + name.encode() + struct.pack("<H", 2 + len(body)) + body
+
+    def group(number: int, name: str) -> bytes:
+        return struct.pack("<bb", len(name), -number) + name.encode() + struct.pack("<H", 3) + b"\x00"
+
+    def floats(values) -> bytes:
+        return struct.pack(f"<{len(values)}f", *values)
+
+    entries = [
+        group(1, "POINT"),
+        parameter(1, "USED", 2, [], struct.pack("<h", n_points)),
+        parameter(1, "SCALE", 4, [], floats([-1.0])),
+        parameter(1, "RATE", 4, [], floats([rate])),
+        parameter(1, "DATA_START", 2, [], struct.pack("<h", 3)),
+        parameter(1, "FRAMES", 2, [], struct.pack("<h", n_frames)),
+        parameter(1, "UNITS", -1, [2], b"mm"),
+        parameter(1, "LABELS", -1, [width, n_points], b"".join(label.ljust(width).encode() for label in labels)),
+        group(2, "ANALOG"),
+        parameter(2, "USED", 2, [], struct.pack("<h", 2)),
+        parameter(2, "RATE", 4, [], floats([rate])),
+        parameter(2, "GEN_SCALE", 4, [], floats([1.0])),
+        parameter(2, "LABELS", -1, [2, 2], b"a1a2"),
+    ]
+    entries += [
+        parameter(2, "SCALE", 4, [analog_scales], floats([1.0] * analog_scales)),
+        parameter(2, "OFFSET", 2, [analog_scales], struct.pack(f"<{analog_scales}h", *[0] * analog_scales)),
+    ]
+    section = b"\x01\x50\x01\x54" + b"".join(entries) + b"\x00\x00"
+    header = bytearray(512)
+    header[0:2] = b"\x02\x50"
+    struct.pack_into("<HHHHH", header, 2, n_points, 2, 1, n_frames, 0)
+    struct.pack_into("<fHHf", header, 12, -1.0, 3, 1, rate)
+    frames = b"".join(
+        floats([*np.column_stack([xyz_mm[f], np.zeros(n_points)]).ravel(), 0.0, 0.0]) for f in range(n_frames)
+    )
+    path.write_bytes(bytes(header) + section.ljust(512, b"\x00") + frames)

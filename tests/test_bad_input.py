@@ -198,6 +198,14 @@ def _mat_complex(tmp):
     )
 
 
+def _c3d_that_crashes_ezc3d(tmp):
+    from tests.recordings import write_c3d_bytes
+
+    labels, xyz = hand_markers(40)
+    write_c3d_bytes(tmp / "bad.c3d", labels, xyz, 100.0, analog_scales=0)  # ezc3d dies of SIGSEGV on it
+    return "kind: c3d", "bad.c3d", r"bad\.c3d: ezc3d crashed reading this C3D file \(exit -11\)"
+
+
 CASES = [
     _truncated_c3d,
     _not_c3d,
@@ -219,6 +227,7 @@ CASES = [
     _icub_encoder_not_a_number,
     _npz_cut,
     _mat_complex,
+    _c3d_that_crashes_ezc3d,
 ]
 
 

@@ -196,3 +196,16 @@ def test_joint_angle_table_mistakes_are_one_line(tmp_path, runner, values, units
     )
     result = runner.invoke(app, ["run", str(config)])
     assert result.exit_code == 2 and message in result.stderr
+
+
+def test_a_c3d_file_written_byte_by_byte_reads_back(tmp_path):
+    """A float C3D file written after the C3D User Guide by graspflow's tests, not by ezc3d, reads back to
+    its coordinates (float32: within 1e-5 mm), labels, rate and units."""
+    from tests.recordings import write_c3d_bytes
+
+    labels, xyz = hand_markers(40)
+    write_c3d_bytes(tmp_path / "raw.c3d", labels, xyz, 100.0)
+    recording = read_c3d(tmp_path / "raw.c3d")
+    assert recording.labels == tuple(labels) and recording.rate_hz == 100.0
+    np.testing.assert_allclose(recording.positions_m * 1000.0, xyz, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(recording.time_s, np.arange(40) / 100.0, rtol=0, atol=1e-12)  # from frame 1
