@@ -83,6 +83,7 @@ class TipSolver:
             self._blocks = DigitBlocks(self._digit_coordinates, self._free, self._lower, self._upper)
         self._reweight_blocks()
         self._samples = None
+        self._tip_trees = None
         self._last = None  # the coordinates, tips and Jacobians of the last solution
 
     def reweight(self, weights: np.ndarray) -> None:
@@ -310,11 +311,22 @@ class TipSolver:
         postures = self._coupling.joint_values(z)
         return np.array([self.tip_errors(q, t) for q, t in zip(postures, site_targets, strict=True)])
 
+    def _nearest_samples(self, site_targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per posture and site, the sampled posture whose tip is nearest the target, and that distance
+        (N, n_sites): one k-d tree per site, built once (a dense samples x N x sites array grows with N)."""
+        from scipy.spatial import cKDTree
+
+        _, sample_tips = self._sample_table()
+        if self._tip_trees is None:
+            self._tip_trees = [cKDTree(sample_tips[:, site]) for site in range(sample_tips.shape[1])]
+        found = [tree.query(site_targets[:, site]) for site, tree in enumerate(self._tip_trees)]
+        distances = np.column_stack([d for d, _ in found])
+        return np.column_stack([i for _, i in found]), distances
+
     def _restart_far_digits(self, z, errors, site_targets, target_rows):
-        samples_z, sample_tips = self._sample_table()
-        distances = np.linalg.norm(sample_tips[:, None] - site_targets[None], axis=3)  # (samples, N, n_sites)
-        nearest = np.argmin(distances, axis=0)
-        closer = np.take_along_axis(distances, nearest[None], axis=0)[0] < errors
+        samples_z, _ = self._sample_table()
+        nearest, distances = self._nearest_samples(site_targets)
+        closer = distances < errors
         again = (errors > self.options.restart_above) & closer
         postures = np.flatnonzero(again.any(axis=1))
         if not len(postures):
