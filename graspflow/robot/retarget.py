@@ -224,17 +224,22 @@ class TipSolver:
             moving = np.flatnonzero(~done.all(axis=1))
             if not len(moving):
                 break
-            transposed = jac.swapaxes(2, 3)
-            gradient = (transposed @ residual[..., None])[..., 0]
-            hessian = transposed @ jac
+            # the linear algebra of the postures still moving only: a batch's slowest posture would
+            # otherwise cost every posture of the batch an iteration
+            jac_m = jac[moving]
+            transposed = jac_m.swapaxes(2, 3)
+            gradient = (transposed @ residual[moving][..., None])[..., 0]
+            hessian = transposed @ jac_m
             if mu:
-                gradient = gradient + mu * (zb - anchor)
+                gradient = gradient + mu * (zb[moving] - anchor[moving])
                 hessian = hessian + mu * blocks.eye
-            step = blocks.steps(hessian, gradient, damping, zb)
+            step_m = blocks.steps(hessian, gradient, damping[moving], zb[moving])
             # settled already: the Gauss-Newton model of the next step promises less than the settle
             # fraction (a warm-started frame after its first step), so its tips need not be evaluated
-            promised = -np.sum(step * (gradient + 0.5 * (hessian @ step[..., None])[..., 0]), axis=2)
-            done |= promised <= opts.settle * cost
+            promised = -np.sum(step_m * (gradient + 0.5 * (hessian @ step_m[..., None])[..., 0]), axis=2)
+            done[moving] |= promised <= opts.settle * cost[moving]
+            step = np.zeros_like(zb)
+            step[moving] = step_m
             step[done] = 0.0
             moving = np.flatnonzero(~done.all(axis=1))
             if not len(moving):
