@@ -28,22 +28,27 @@ TYPE_SIZES = {-1: 1, 1: 1, 2: 2, 4: 4}
 
 
 def check_c3d_layout(path: Path) -> None:
-    """Raise a one-line InputError if the file's header, parameters or data do not fit in the file."""
-    data = path.read_bytes()
-    if len(data) < BLOCK:
-        raise InputError(f"{path}: not a C3D file or truncated ({len(data)} bytes, less than a C3D header)")
+    """Raise a one-line InputError if the file's header, parameters or data do not fit in the file. Reads
+    the header and the parameter section only (the data block's size comes from the file's length)."""
+    size = path.stat().st_size
+    with open(path, "rb") as stream:
+        data = stream.read(BLOCK)
+        if len(data) < BLOCK:
+            raise InputError(f"{path}: not a C3D file or truncated ({size} bytes, less than a C3D header)")
+        stream.seek(0)
+        data = stream.read(max(0, data[0] - 1 + 255) * BLOCK + 4)  # the parameter section at its largest
     first_block = data[0]
     if data[1] != PARAMETER_KEY or first_block < 2:
         raise InputError(f"{path}: not a C3D file or truncated (its header does not point to a parameter section)")
     start = (first_block - 1) * BLOCK
-    if len(data) < start + 4:
+    if size < start + 4:
         raise InputError(f"{path}: truncated C3D file: it ends before its parameter section")
     n_blocks, processor = data[start + 2], data[start + 3]
     if processor not in PROCESSORS:
         raise InputError(f"{path}: not a C3D file (parameter section processor type {processor}, expected 84-86)")
     order = PROCESSORS[processor]
     end = start + n_blocks * BLOCK
-    if n_blocks == 0 or len(data) < end:
+    if n_blocks == 0 or size < end:
         raise InputError(f"{path}: truncated C3D file: its {n_blocks} parameter blocks do not fit in the file")
     _check_parameters(path, data, start + 4, end, order)
     points, analog, first, last = struct.unpack(order + "HHHH", data[2:10])
@@ -53,13 +58,13 @@ def check_c3d_layout(path: Path) -> None:
     if last == 0xFFFF:  # more than 65535 frames: the header cannot say how many
         return
     frames = max(0, last - first + 1)
-    if len(data) <= (data_block - 1) * BLOCK:
+    if size <= (data_block - 1) * BLOCK:
         raise InputError(f"{path}: the C3D file has zero frames (it ends where its data would begin)")
     needed = (data_block - 1) * BLOCK + frames * (4 * points + analog) * _value_size(data, processor)
-    if len(data) < needed:
+    if size < needed:
         raise InputError(
             f"{path}: truncated C3D file: the header declares {frames} frames of {points} points, "
-            f"which need {needed} bytes; the file has {len(data)}"
+            f"which need {needed} bytes; the file has {size}"
         )
 
 
