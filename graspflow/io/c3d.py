@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import multiprocessing
-import struct
 import tempfile
 from pathlib import Path
 
@@ -12,7 +11,7 @@ import numpy as np
 from graspflow.errors import InputError
 from graspflow.io.artifacts import announce_read
 from graspflow.io.c3d_layout import check_c3d_layout
-from graspflow.io.markers import MarkerRecording, check_time_stamps, to_metres
+from graspflow.io.markers import MarkerRecording, check_rate, check_time_stamps, to_metres
 
 
 def read_c3d(path: str | Path, *, units: str = "auto") -> MarkerRecording:
@@ -23,22 +22,19 @@ def read_c3d(path: str | Path, *, units: str = "auto") -> MarkerRecording:
     """
     path = Path(path)
     announce_read(path)
-    check_c3d_layout(path)
+    expected = check_c3d_layout(path)
     content = _read_apart(path)
     labels = content["labels"]
     points = content["points"]  # (3, n_markers, n_frames)
     n_frames = points.shape[2]
-    expected = _declared_frames(path)
     if n_frames == 0 or expected == 0:
         raise InputError(f"{path}: the C3D file has zero frames")
-    # ezc3d silently returns the frames it could read: compare with what the header declares.
+    # ezc3d rewrites the frame counts it returns to the frames it managed to read: compare with the header.
     if expected is not None and n_frames < expected:
         raise InputError(f"{path}: truncated C3D file: the header declares {expected} frames, {n_frames} are present")
     if len(labels) != points.shape[1]:
         raise InputError(f"{path}: {len(labels)} POINT:LABELS for {points.shape[1]} points")
-    rate = content["rate"]
-    if not rate > 0:
-        raise InputError(f"{path}: POINT:RATE is {rate}, expected a positive frame rate")
+    rate = check_rate(content["rate"], path, "POINT:RATE")
     declared = units if units != "auto" else _point_units(content["units"], path)
     xyz = np.transpose(points, (2, 1, 0)).copy()  # (n_frames, n_markers, 3)
     xyz[np.transpose(content["residuals"][0] < 0)] = np.nan  # residuals (1, n_markers, n_frames)
@@ -100,23 +96,6 @@ def _read_into(path: Path, folder: Path, sender) -> None:
         sender.send(("error", " ".join(str(exc).split()) or type(exc).__name__))
     finally:
         sender.close()
-
-
-def _declared_frames(path: Path) -> int | None:
-    """Frame count in the 512-byte C3D header (words 4 and 5), None when the 16-bit field saturates.
-
-    ezc3d rewrites the frame counts it returns to the frames it managed to read, so truncation can
-    only be seen in the raw header. Files with more than 65535 frames keep 65535 there.
-    """
-    with open(path, "rb") as stream:
-        header = stream.read(512)
-        stream.seek((header[0] - 1) * 512 + 3 if header else 0)
-        processor = stream.read(1)
-    big_endian = bool(processor) and processor[0] - 83 == 3  # 1 Intel, 2 DEC, 3 MIPS
-    first, last = struct.unpack(">HH" if big_endian else "<HH", header[6:10])
-    if last == 0xFFFF:
-        return None
-    return max(0, last - first + 1)
 
 
 def _point_units(units: str, path: Path) -> str:

@@ -27,9 +27,10 @@ PROCESSORS = {84: "<", 85: "<", 86: ">"}  # Intel and DEC are little-endian, MIP
 TYPE_SIZES = {-1: 1, 1: 1, 2: 2, 4: 4}
 
 
-def check_c3d_layout(path: Path) -> None:
-    """Raise a one-line InputError if the file's header, parameters or data do not fit in the file. Reads
-    the header and the parameter section only (the data block's size comes from the file's length)."""
+def check_c3d_layout(path: Path) -> int | None:
+    """The frame count the header declares (None when its 16-bit field saturates, past 65535 frames), or a
+    one-line InputError if the file's header, parameters or data do not fit in the file. Reads the header
+    and the parameter section only (the data block's size comes from the file's length)."""
     size = path.stat().st_size
     with open(path, "rb") as stream:
         data = stream.read(BLOCK)
@@ -56,7 +57,7 @@ def check_c3d_layout(path: Path) -> None:
     if data_block < first_block + n_blocks:
         raise InputError(f"{path}: not a C3D file (its data block {data_block} lies inside its parameter section)")
     if last == 0xFFFF:  # more than 65535 frames: the header cannot say how many
-        return
+        return None
     frames = max(0, last - first + 1)
     if size <= (data_block - 1) * BLOCK:
         raise InputError(f"{path}: the C3D file has zero frames (it ends where its data would begin)")
@@ -66,6 +67,7 @@ def check_c3d_layout(path: Path) -> None:
             f"{path}: truncated C3D file: the header declares {frames} frames of {points} points, "
             f"which need {needed} bytes; the file has {size}"
         )
+    return frames
 
 
 def _value_size(data: bytes, processor: int) -> int:

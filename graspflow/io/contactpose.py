@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from graspflow.errors import InputError
+from graspflow.io.markers import CAPTURE_VOLUME_M
 
 HAND_SIDES = ("left", "right")  # order of ContactPose's hands list
 N_KEYPOINTS = 21
@@ -26,7 +27,6 @@ _FLAT_NAME = re.compile(r"^full(?P<participant>\d+)_(?P<intent>use|handoff)_(?P<
 _FOLDER_NAME = re.compile(r"^full(?P<participant>\d+)_(?P<intent>use|handoff)$")
 # A ContactPose hand spans roughly 10-25 cm from wrist to the farthest fingertip.
 _PLAUSIBLE_HAND_M = (0.04, 0.40)
-MAX_COORDINATE_M = 100.0  # ContactPose's cameras see a table top; farther is a corrupt value
 
 
 @dataclass(frozen=True)
@@ -90,10 +90,10 @@ def read_contactpose_annotation(path: str | Path) -> ContactPoseGrasp:
             raise InputError(f"{path}: {side} hand joints have shape {joints.shape}, expected (21, 3)")
         if not np.isfinite(joints).all():
             raise InputError(f"{path}: {side} hand joints contain NaN or infinite values")
-        if np.abs(joints).max() > MAX_COORDINATE_M:
+        if np.abs(joints).max() > CAPTURE_VOLUME_M:
             raise InputError(
                 f"{path}: {side} hand joints reach {np.abs(joints).max():.3g} m from the camera, beyond any "
-                f"capture ({MAX_COORDINATE_M:g} m): a corrupt value"
+                f"capture volume ({CAPTURE_VOLUME_M:g} m): a corrupt value"
             )
         span = float(np.max(np.linalg.norm(joints - joints[0], axis=1)))
         if not _PLAUSIBLE_HAND_M[0] <= span <= _PLAUSIBLE_HAND_M[1]:

@@ -65,7 +65,8 @@ def read_icub_grasp(path: str | Path) -> ICubGrasp:
     taxels = np.stack([np.vstack(parsed[2 + f]) for f in range(len(ICUB_FINGERS))], axis=1)
     _check_range(path, "encoder", encoders, (-MAX_ENCODER_DEG, MAX_ENCODER_DEG), ICUB9)
     _check_range(path, "fingertip contact", contact, TAXEL_RANGE, ICUB_FINGERS)
-    _check_range(path, "taxel", taxels.reshape(len(taxels), -1), TAXEL_RANGE, ICUB_FINGERS, per=12)
+    flat = taxels.reshape(len(taxels), -1)  # (slices, fingers x taxels)
+    _check_range(path, "taxel", flat, TAXEL_RANGE, ICUB_FINGERS, per=ICUB_TAXELS_PER_FINGERTIP)
     return ICubGrasp(match["object"], int(match["repetition"]), encoders, contact, taxels, path)
 
 
