@@ -192,21 +192,21 @@ def locate_model(spec: HandSpec, *, path: Path | None = None, menagerie_root: Pa
     hint = "set MENAGERIE_ROOT (or map.menagerie_root) to a Menagerie checkout, or give map.hands.<hand>.model"
     try:
         import mujoco_menagerie
-
-        return Path(mujoco_menagerie.get(source.menagerie).xml(source.entry))
     except ImportError:
         raise InputError(
             f"map: hand {spec.name}: the model {source.menagerie}/{source.entry}.xml is not found: MENAGERIE_ROOT "
             "is not set and the mujoco-menagerie package is not installed",
             hint=hint,
         ) from None
-    except Exception as exc:  # the package fetches a model it has not cached; offline that fails
-        if type(exc).__name__ == "DownloadError":
-            raise InputError(
-                f"map: hand {spec.name}: the model {source.menagerie}/{source.entry}.xml is not found: "
-                "MENAGERIE_ROOT is not set and the mujoco-menagerie package has no copy of it on this machine",
-                hint=hint,
-            ) from None
+    try:
+        return Path(mujoco_menagerie.get(source.menagerie).xml(source.entry))
+    except mujoco_menagerie.DownloadError:  # a model it has not cached, and no network to fetch it
+        raise InputError(
+            f"map: hand {spec.name}: the model {source.menagerie}/{source.entry}.xml is not found: "
+            "MENAGERIE_ROOT is not set and the mujoco-menagerie package has no copy of it on this machine",
+            hint=hint,
+        ) from None
+    except Exception as exc:  # an entry it does not know, a damaged cache: one line either way
         raise InputError(
             f"map: hand {spec.name}: the mujoco-menagerie package cannot give the model "
             f"{source.menagerie}/{source.entry}.xml ({type(exc).__name__}: {' '.join(str(exc).split())})",
