@@ -66,7 +66,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="decompose",
-    code_version="8",
+    code_version="9",
     section=DecomposeConfig,
     reads=reads,
     writes=Outputs(tables=DECOMPOSE_TABLES),

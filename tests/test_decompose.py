@@ -14,6 +14,8 @@ from sklearn.exceptions import ConvergenceWarning
 from graspflow.decompose.multimodal import MODALITIES, nmse, stack_modalities, sweep
 from graspflow.decompose.nmfsc import (
     SparseNMF,
+    compress_columns,
+    expand_components,
     hoyer_projection,
     hoyer_projection_iterative,
     l1_for_sparseness,
@@ -286,6 +288,28 @@ def test_nmf_sc_on_repeated_columns_keeps_its_sparseness_and_equal_loadings():
     assert np.abs(sparseness(H, axis=0) - 0.6).max() < 1e-6
     assert np.array_equal(W[:, 30:40], W[:, :10]) and np.all(W[:, 40:45] == 0)
     assert np.array_equal(W[:, 45], W[:, 3])
+
+
+def test_sweep_fits_nmf_on_distinct_columns_and_expands_each_size_to_all_columns():
+    """The sweep compresses the matrix once for every size: each size's components come back over every
+    column, equal on equal columns and zero on zero ones, and reconstruct the uncompressed samples as
+    the objective of the compressed fit says."""
+    from graspflow.decompose.multimodal import fit_methods
+
+    rng = np.random.default_rng(16)
+    base = (rng.random((30, 40)) < 0.5).astype(float) * np.abs(rng.normal(size=(30, 1)))
+    V = np.hstack([base, base[:, :15], np.zeros((30, 4)), base[:, 7:8]])
+    fitted = fit_methods(V, "nmf", [3, 6])
+    errors = []
+    for k in (3, 6):
+        W = fitted[k].basis
+        assert W.shape == (k, V.shape[1])
+        assert np.allclose(W[:, 40:55], W[:, :15], rtol=1e-12, atol=0) and np.all(W[:, 55:59] == 0)
+        errors.append(np.linalg.norm(V - fitted[k].encode(V) @ W) ** 2)
+    assert errors[1] < errors[0]
+    compressed, where, scale = compress_columns(V)
+    assert compressed.shape == (30, 40) and np.allclose(scale**2, np.bincount(where[where >= 0]))
+    assert np.allclose(expand_components(compressed, where, scale), V, rtol=1e-14, atol=0)
 
 
 @pytest.mark.parametrize("target", [0.0, 0.4, 0.7, 0.95])

@@ -134,7 +134,7 @@ def fit_methods(
     from sklearn.cluster import KMeans
     from sklearn.utils.extmath import svd_flip
 
-    from graspflow.decompose.nmfsc import SparseNMF
+    from graspflow.decompose.nmfsc import SparseNMF, compress_columns, expand_components
 
     sizes = sorted({min(int(k), len(X)) for k in sizes})
     fitted: dict[int, _Method] = {}
@@ -157,6 +157,9 @@ def fit_methods(
             model = KMeans(n_clusters=k, n_init=4, random_state=seed, tol=tol_kmeans).fit(Y)
             fitted[k] = _Method("kmeans", np.zeros(X.shape[1]), model.cluster_centers_ @ Q.T)
     elif method in ("nmf", "nmfsc"):
+        # Both leave the components free, so they are fitted once to X's distinct non-zero columns (exact:
+        # see compress_columns) and expanded for each size, instead of compressing X again for each.
+        full_X, (X, where, scale) = X, compress_columns(X)
         H = W = None
         for k in sizes:
             model = SparseNMF(
@@ -172,7 +175,7 @@ def fit_methods(
                 H = np.hstack([H, np.zeros((len(H), k - H.shape[1]))])
             H = model.fit_transform(X, W=W, H=H)
             W = model.components_
-            fitted[k] = _Method(method, np.zeros(X.shape[1]), W)
+            fitted[k] = _Method(method, np.zeros(full_X.shape[1]), expand_components(W, where, scale))
     else:
         raise ValueError(f"unknown multimodal method {method!r}")
     return fitted

@@ -256,6 +256,9 @@ def _cd_sparse_columns(M, S, G, B, ratio2, max_sweeps, rel):
 _SWEEPS_ENCODINGS = 10
 _SWEEPS_COMPONENTS = 2
 _INNER_REL = 1e-2  # a sweep moving the factor by 10 % (squared: 1 %) of the first sweep ends them
+# Extrapolation of free components: the first step's weight, its growth after an accepted iteration, the
+# growth of its ceiling, and its division after a discarded one.
+_BETA_START, _BETA_GROWTH, _BETA_MAX_GROWTH, _BETA_SHRINK = 0.5, 1.01, 1.005, 1.5
 
 
 class SparseNMF(TransformerMixin, BaseEstimator):
@@ -280,8 +283,9 @@ class SparseNMF(TransformerMixin, BaseEstimator):
 
     Attributes
     ----------
-    components_ (n_components, n_features), objective_ (per iteration, 0.5 ||V - HW||^2),
-    n_iter_, reconstruction_err_ (Frobenius norm at the end).
+    components_ (n_components, n_features), objective_ (0.5 ||V - HW||^2 at the start and after each kept
+    iteration), n_iter_ (iterations run, with discarded extrapolations), reconstruction_err_ (Frobenius norm
+    at the end).
 
     References
     ----------
@@ -363,8 +367,8 @@ class SparseNMF(TransformerMixin, BaseEstimator):
         n, m = X.shape
         W, H = self._initial_factors(X, W, H)
         sw, sh = self.sparseness_components, self.sparseness_encodings
-        if sw is None:  # free components: fit the distinct non-zero columns (exact, see _compress_columns)
-            X, where, scale = _compress_columns(X)
+        if sw is None:  # free components: fit the distinct non-zero columns (exact, see compress_columns)
+            X, where, scale = compress_columns(X)
             first = np.unique(where, return_index=True)[1][int(where.min() < 0) :]
             W = W[:, first] * scale
         H = np.ascontiguousarray(H)
@@ -381,25 +385,52 @@ class SparseNMF(TransformerMixin, BaseEstimator):
         def objective(H, XWt, WtW):
             return 0.5 * (xx - 2.0 * np.einsum("ij,ij->", XWt, H) + np.einsum("ij,ij->", H @ WtW, H))
 
-        history, converged = [], self.max_iter == 0 or self.tol == 0
-        for iteration in range(self.max_iter + 1):
-            # V W^T and W W^T serve the objective of the last iterate and this iteration's encodings.
-            XWt, WtW = X @ Wt, Wt.T @ Wt
-            history.append(objective(H, XWt, WtW))
-            if iteration and history[-2] - history[-1] < self.tol * history[0]:
+        # Free components are extrapolated after each accepted iteration (Ang and Gillis 2019): the next
+        # iteration starts from W + beta (W - W_previous), beta growing while that pays and shrinking after
+        # an extrapolated iteration that would raise the objective, which is then discarded and taken again
+        # from the last iterate. Constrained components are not (the extrapolated point would leave the set).
+        extrapolate = sw is None
+        beta, beta_max = _BETA_START, 1.0
+        XWt, WtW = X @ Wt, Wt.T @ Wt
+        history, converged = [objective(H, XWt, WtW)], self.max_iter == 0 or self.tol == 0
+        Wt_start, XWt_start, WtW_start = Wt, XWt, WtW  # where the next iteration starts, and its products
+        iterations = 0
+        while iterations < self.max_iter:
+            iterations += 1
+            H_next = H.copy()
+            if sh is not None:
+                _cd_sparse_columns(
+                    H_next, H_next @ WtW_start, WtW_start, XWt_start, ratio_h, _SWEEPS_ENCODINGS, _INNER_REL
+                )
+            else:
+                _cd_rows(H_next, H_next @ WtW_start - XWt_start, WtW_start, _SWEEPS_ENCODINGS, _INNER_REL, no_floor_h)
+            XtH, HtH = X.T @ H_next, H_next.T @ H_next
+            Wt_next = Wt_start.copy()
+            if sw is not None:
+                WHtH = Wt_next @ HtH
+                _cd_sparse_columns(Wt_next, WHtH, HtH, XtH, ratio_w, _SWEEPS_COMPONENTS, _INNER_REL)
+            else:
+                WHtH = Wt_next @ HtH - XtH  # the gradient, kept current by the sweeps
+                _cd_rows(Wt_next, WHtH, HtH, _SWEEPS_COMPONENTS, _INNER_REL, no_floor_w)
+                WHtH += XtH
+            # 0.5 ||V - H W||^2 from the products at hand: tr(W^T H^T H W) = <W^T H^T H, W^T>.
+            value = 0.5 * (xx - 2.0 * np.einsum("ij,ij->", XtH, Wt_next) + np.einsum("ij,ij->", WHtH, Wt_next))
+            if Wt_start is not Wt and value > history[-1]:
+                beta_max, beta = beta, beta / _BETA_SHRINK
+                Wt_start, XWt_start, WtW_start = Wt, X @ Wt, Wt.T @ Wt
+                continue
+            decrease = history[-1] - value
+            history.append(value)
+            Wt_previous, H, Wt = Wt, H_next, Wt_next
+            if extrapolate:
+                Wt_start = np.maximum(Wt + beta * (Wt - Wt_previous), 0.0)
+                beta, beta_max = min(beta_max, _BETA_GROWTH * beta), min(1.0, _BETA_MAX_GROWTH * beta_max)
+            else:
+                Wt_start = Wt
+            XWt_start, WtW_start = X @ Wt_start, Wt_start.T @ Wt_start
+            if not converged and decrease < self.tol * history[0]:
                 converged = True
                 break
-            if iteration == self.max_iter:
-                break
-            if sh is not None:
-                _cd_sparse_columns(H, H @ WtW, WtW, XWt, ratio_h, _SWEEPS_ENCODINGS, _INNER_REL)
-            else:
-                _cd_rows(H, H @ WtW - XWt, WtW, _SWEEPS_ENCODINGS, _INNER_REL, no_floor_h)
-            XtH, HtH = X.T @ H, H.T @ H
-            if sw is not None:
-                _cd_sparse_columns(Wt, Wt @ HtH, HtH, XtH, ratio_w, _SWEEPS_COMPONENTS, _INNER_REL)
-            else:
-                _cd_rows(Wt, Wt @ HtH - XtH, HtH, _SWEEPS_COMPONENTS, _INNER_REL, no_floor_w)
         if not converged:
             warnings.warn(
                 f"SparseNMF: an iteration still lowered the objective by more than tol={self.tol} of its start "
@@ -411,12 +442,12 @@ class SparseNMF(TransformerMixin, BaseEstimator):
         if sh is None:
             # Free encodings: the least-squares ones for the final components (what transform gives).
             H = nonnegative_encodings(X, W, start=H)
-            history[-1] = objective(H, X @ Wt, WtW)
+            history[-1] = objective(H, X @ Wt, Wt.T @ Wt)
         if sw is None:
-            W = _expand_components(W, where, scale)
+            W = expand_components(W, where, scale)
         self.components_ = W
         self.objective_ = np.array(history)
-        self.n_iter_ = len(history) - 1
+        self.n_iter_ = iterations
         self.reconstruction_err_ = float(np.sqrt(max(2.0 * history[-1], 0.0)))
         return H
 
@@ -435,7 +466,7 @@ class SparseNMF(TransformerMixin, BaseEstimator):
         return np.asarray(H) @ self.components_
 
 
-def _compress_columns(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def compress_columns(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """X without its all-zero columns and with equal columns merged: a column that occurs c times is kept
     once, times sqrt(c). Returns the compressed matrix, each original column's compressed column (-1 for a
     zero column) and the scale sqrt(c) of each compressed column.
@@ -445,14 +476,20 @@ def _compress_columns(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     merged column stand for w / sqrt(c) in each of its copies with the same objective. Binary silhouettes
     and contact images repeat many columns (the lab's cups: 31,690 features, 11,686 distinct non-zero)."""
     nonzero = np.flatnonzero((X != 0).any(axis=0))
-    unique, inverse, counts = np.unique(X[:, nonzero].T, axis=0, return_inverse=True, return_counts=True)
+    columns = np.ascontiguousarray(X[:, nonzero].T) + 0.0  # + 0.0: -0.0 and 0.0 the same bytes
+    # Equal columns found by their bytes in a hash table: linear in the matrix, where sorting the columns
+    # (np.unique with axis=0) takes seconds at 31,690 x 413. Compressed columns in order of first occurrence.
+    first_of: dict[bytes, int] = {}
+    inverse = np.array([first_of.setdefault(column.tobytes(), len(first_of)) for column in columns], dtype=np.intp)
+    counts = np.bincount(inverse, minlength=len(first_of))
+    firsts = np.unique(inverse, return_index=True)[1]
     scale = np.sqrt(counts.astype(np.float64))
     where = np.full(X.shape[1], -1)
-    where[nonzero] = inverse.ravel()
-    return np.ascontiguousarray(unique.T * scale), where, scale
+    where[nonzero] = inverse
+    return np.ascontiguousarray(columns[firsts].T * scale), where, scale
 
 
-def _expand_components(W: np.ndarray, where: np.ndarray, scale: np.ndarray) -> np.ndarray:
+def expand_components(W: np.ndarray, where: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """Components over the compressed columns back over the original ones (zero where a column was zero)."""
     full = np.zeros((len(W), len(where)))
     kept = where >= 0
