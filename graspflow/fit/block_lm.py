@@ -98,12 +98,12 @@ def solve_blocks(
         r = residuals.reshape(n_frames, -1)
         js = jac_shared.reshape(n_frames, r.shape[1], n_shared)
         jb = jac_block.reshape(n_frames, r.shape[1], -1)
-        wjs, wjb = js * w[..., None], jb * w[..., None]
+        wjb = jb * w[..., None]
         # Normal equations: [U W; W' V] with U shared x shared, V block-diagonal, W coupling.
-        u = wjs.reshape(-1, n_shared).T @ js.reshape(-1, n_shared) + np.diag(prior_precision)
+        u, coupling = _shared_normal(jac_shared, jac_block, slope)
+        u += np.diag(prior_precision)
         v = np.matmul(wjb.transpose(0, 2, 1), jb) + _diagonal(block_precision)
-        coupling = np.matmul(wjs.transpose(0, 2, 1), jb)  # (F, n_shared, n_block)
-        grad_shared = wjs.reshape(-1, n_shared).T @ r.ravel() + prior_precision * (shared - priors.mean)
+        grad_shared = (r * w).ravel() @ js.reshape(-1, n_shared) + prior_precision * (shared - priors.mean)
         grad_block = np.matmul(r[:, None, :], wjb)[:, 0] + block_precision * (blocks - priors.block_mean)
         held = ((blocks <= lower) & (grad_block > 0)) | ((blocks >= upper) & (grad_block < 0))
         if max(np.abs(grad_shared).max(), np.abs(np.where(held, 0.0, grad_block)).max(initial=0.0)) < 1e-12:
@@ -152,6 +152,25 @@ def solve_blocks(
     return BlockSolution(shared, blocks, cost, evaluations, converged)
 
 
+def _shared_normal(jac_shared: np.ndarray, jac_block: np.ndarray, slope: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """U = sum J_s' w J_s (n_shared, n_shared) and the couplings W_f = J_s,f' w J_b,f (F, n_shared, n_block),
+    group by group over the shared unknowns each residual group depends on: a marker sees its own offsets
+    and skin terms and the geometry of its own chain, a few tenths of the shared unknowns."""
+    n_frames, n_groups, _, n_shared = jac_shared.shape
+    u = np.zeros((n_shared, n_shared))
+    coupling = np.zeros((n_frames, n_shared, jac_block.shape[-1]))
+    used = (jac_shared != 0.0).any(axis=(0, 2))  # (n_groups, n_shared)
+    for k in range(n_groups):
+        columns = np.flatnonzero(used[k])
+        if not len(columns):
+            continue
+        js = jac_shared[:, k][:, :, columns]  # (F, group_size, c)
+        wjs = js * slope[:, k, None, None]
+        u[np.ix_(columns, columns)] += wjs.reshape(-1, len(columns)).T @ js.reshape(-1, len(columns))
+        coupling[:, columns] += np.matmul(wjs.transpose(0, 2, 1), jac_block[:, k])
+    return u, coupling
+
+
 def _diagonal(values: np.ndarray) -> np.ndarray:
     """Stack of diagonal matrices (F, n, n) from rows of diagonals (F, n)."""
     out = np.zeros(values.shape + values.shape[-1:])
@@ -178,15 +197,18 @@ def _damped_step(u, v, coupling, grad_shared, grad_block, held, damping):
     v[:, index, index] = np.where(held, 1.0, v[:, index, index])
     try:
         factors = np.linalg.cholesky(v)  # every frame's at once; raises if one is not positive definite
-        # V^-1 W' and V^-1 g per frame, from its Cholesky factor.
-        rhs = np.concatenate([coupling.transpose(0, 2, 1), grad_block[:, :, None]], axis=2)
-        solved = np.stack([cho_solve((f, True), r, check_finite=False) for f, r in zip(factors, rhs, strict=True)])
-        v_inv_coupling, v_inv_grad = solved[:, :, :-1], solved[:, :, -1]
-        stacked = coupling.transpose(1, 0, 2).reshape(len(u), -1)  # [W_1 ... W_F]
-        schur = u - stacked @ v_inv_coupling.reshape(-1, len(u))
-        reduced = -grad_shared + stacked @ v_inv_grad.ravel()
+        # With V_f = L_f L_f': Y_f = L_f^-1 W_f' and z_f = L_f^-1 g_f, so that W V^-1 W' = sum Y_f' Y_f
+        # (one symmetric product over the stacked Y_f) and W V^-1 g = sum Y_f' z_f. All frames' L_f^-1
+        # come from one batched inverse of the small triangular factors.
+        inverse = np.linalg.inv(factors)
+        y = np.matmul(inverse, coupling.transpose(0, 2, 1))  # (F, n_block, n_shared)
+        z = np.matmul(inverse, grad_block[:, :, None])[..., 0]  # (F, n_block)
+        stacked = y.reshape(-1, len(u))
+        schur = u - stacked.T @ stacked
+        reduced = -grad_shared + stacked.T @ z.ravel()
         d_shared = cho_solve(cho_factor(schur, lower=True, check_finite=False), reduced, check_finite=False)
     except np.linalg.LinAlgError:
         return None
-    d_block = -v_inv_grad - v_inv_coupling @ d_shared
+    # d_block_f = -V_f^-1 (g_f + W_f' d_shared) = -L_f'^-1 (z_f + Y_f d_shared)
+    d_block = -np.matmul(inverse.transpose(0, 2, 1), (z + y @ d_shared)[:, :, None])[..., 0]
     return d_shared, np.where(held, 0.0, d_block)

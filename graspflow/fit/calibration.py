@@ -147,11 +147,26 @@ def calibrate(
             theta2 = q[:, sta_joint[p], None] ** 2
             jac_shared[:, p, :, n_geo + 3 * n_points + 2 * k] = rotations[:, p, :, 0] * theta2
             jac_shared[:, p, :, n_geo + 3 * n_points + 2 * k + 1] = rotations[:, p, :, 2] * theta2
+        # Each geometry entry moves the fixed transforms or axes of a few joints, hence only the markers
+        # below them: those are recomputed from the unshifted frames of the joints above, the other
+        # markers' differences being exactly zero.
         step = 1e-6
+        rot_base, pos_base = kin.joint_frames_batch(q, parent, kind, axis, fixed)
         for g in range(n_geo):
-            shifted = shared.copy()
+            shifted = shared[:n_geo].copy()
             shifted[g] += step
-            jac_shared[..., g] = (misfit(shifted, blocks) - base) / step
+            _, _, axis_g, fixed_g, *_ = HandModel(
+                HandGeometry.from_vector(shifted), model.layout, offsets, sta
+            ).arrays()
+            changed = (axis_g != axis).any(axis=1) | (fixed_g != fixed).any(axis=(1, 2))
+            wanted = np.flatnonzero((ancestors & changed).any(axis=1))
+            if not len(wanted):
+                continue
+            points = kin.points_batch_changed(
+                q, parent, kind, axis_g, fixed_g, seg, offsets, sta_joint, sta, rot_base, pos_base, changed, wanted
+            )
+            shifted_misfit = np.where(seen[:, wanted, None], points - observed[:, wanted], 0.0) / marker_sd
+            jac_shared[..., g][:, wanted] = (shifted_misfit - base[:, wanted]) / step
         return base, jac_shared, jac_block
 
     lower, upper = lower_q[free], upper_q[free]

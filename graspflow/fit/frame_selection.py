@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from graspflow.fit.config import CalibrationSettings
-from graspflow.fit.ik import initial_posture, kabsch
+from graspflow.fit.ik import initial_posture
 from graspflow.hand import kinematics as kin
 from graspflow.hand.model import HandGeometry, HandModel
 
@@ -42,10 +42,8 @@ def select_calibration_frames(
     rigid = np.array(model.layout.rigid_root)
     candidates = usable[:: max(1, len(usable) // 20000)]
     reference = positions[candidates[0], rigid]
-    local = np.empty((len(candidates), positions.shape[1], 3))
-    for k, f in enumerate(candidates):
-        rotation, translation = kabsch(positions[f, rigid], reference)
-        local[k] = positions[f] @ rotation.T + translation
+    rotation, translation = kabsch_batch(positions[np.ix_(candidates, rigid)], reference)
+    local = np.matmul(positions[candidates], rotation.transpose(0, 2, 1)) + translation[:, None, :]
     local = np.where(np.isfinite(local), local, np.nanmean(local, axis=0)).reshape(len(candidates), -1)
     chosen = [int(rng.integers(len(candidates)))]
     distance = np.linalg.norm(local - local[chosen[0]], axis=1)
@@ -53,6 +51,18 @@ def select_calibration_frames(
         chosen.append(int(np.argmax(distance)))
         distance = np.minimum(distance, np.linalg.norm(local - local[chosen[-1]], axis=1))
     return np.sort(candidates[chosen])
+
+
+def kabsch_batch(model_points: np.ndarray, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`~graspflow.fit.ik.kabsch` of many point sets (n, k, 3) onto one (k, 3) at once: rotations
+    (n, 3, 3) and translations (n, 3)."""
+    a0, b0 = model_points.mean(axis=1), observed.mean(axis=0)
+    u, _, vt = np.linalg.svd(np.matmul((model_points - a0[:, None]).transpose(0, 2, 1), observed - b0))
+    d = np.sign(np.linalg.det(np.matmul(vt.transpose(0, 2, 1), u.transpose(0, 2, 1))))
+    flip = np.ones((len(d), 3))
+    flip[:, 2] = d
+    rotation = np.matmul(vt.transpose(0, 2, 1) * flip[:, None, :], u.transpose(0, 2, 1))
+    return rotation, b0 - np.matmul(rotation, a0[:, :, None])[..., 0]
 
 
 def prior_scale(model: HandModel, settings: CalibrationSettings) -> np.ndarray:

@@ -22,6 +22,8 @@ over 3-vectors: for matrices this small, that is several times faster than numpy
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numba import njit
 
@@ -45,11 +47,14 @@ def _rotation(axis, angle):
 
 
 @njit(cache=True)
-def joint_frames(q, parent, kind, axis, fixed, rot, pos):
-    """Fill rot (n, 3, 3) and pos (n, 3) with every joint frame in the world, after its motion."""
+def joint_frames(q, parent, kind, axis, fixed, rot, pos, only=None):
+    """Fill rot (n, 3, 3) and pos (n, 3) with every joint frame in the world, after its motion; with ``only``
+    (n,) bool, just the marked joints, the others' frames being taken from rot and pos as they are."""
     n = q.shape[0]
     local_r = np.empty((3, 3))
     for j in range(n):
+        if only is not None and not only[j]:
+            continue
         # local = fixed[j] * motion(q_j)
         if kind[j] == 0:
             m = _rotation(axis[j], q[j])
@@ -169,6 +174,14 @@ def points_batch(qs, parent, kind, axis, fixed, seg, offset, sta_joint, sta):
 
 def ancestor_mask(parent: np.ndarray, seg: np.ndarray) -> np.ndarray:
     """(n_points, n_joints) True where a joint moves a point (it is the point's joint or above it)."""
+    parent, seg = np.asarray(parent, dtype=np.int64), np.asarray(seg, dtype=np.int64)
+    return _ancestor_mask(parent.tobytes(), seg.tobytes()).copy()
+
+
+@lru_cache(maxsize=64)
+def _ancestor_mask(parent_bytes: bytes, seg_bytes: bytes) -> np.ndarray:
+    # Cached by the tree's structure: a calibration rebuilds the model's arrays thousands of times.
+    parent, seg = np.frombuffer(parent_bytes, dtype=np.int64), np.frombuffer(seg_bytes, dtype=np.int64)
     mask = np.zeros((len(seg), len(parent)), dtype=np.bool_)
     for p, j in enumerate(seg):
         while j >= 0:
@@ -189,4 +202,45 @@ def point_frames_batch(qs, parent, kind, axis, fixed, seg):
         joint_frames(qs[i], parent, kind, axis, fixed, rot, pos)
         for p in range(n_points):
             out[i, p] = rot[seg[p]]
+    return out
+
+
+@njit(cache=True)
+def joint_frames_batch(qs, parent, kind, axis, fixed):
+    """World frames of every joint for many postures: rotations (n_frames, n_joints, 3, 3), origins (.., 3)."""
+    n_frames, n_joints = qs.shape
+    rot = np.empty((n_frames, n_joints, 3, 3))
+    pos = np.empty((n_frames, n_joints, 3))
+    for i in range(n_frames):
+        joint_frames(qs[i], parent, kind, axis, fixed, rot[i], pos[i])
+    return rot, pos
+
+
+@njit(cache=True)
+def points_batch_changed(
+    qs, parent, kind, axis, fixed, seg, offset, sta_joint, sta, rot_base, pos_base, changed, wanted
+):
+    """Positions (n_frames, n_wanted, 3) of the points ``wanted`` when only the joints marked ``changed``
+    (with all their descendants) have other axes or fixed transforms than those that gave the frames
+    ``rot_base``, ``pos_base`` (:func:`joint_frames_batch` of the same postures). The other joints' frames
+    are taken as they are, the rest computed as :func:`points_batch` does, so the positions are the ones
+    it would give: a calibration's finite differences in one bone's geometry recompute that finger only."""
+    n_frames, n_joints = qs.shape
+    redo = np.zeros(n_joints, dtype=np.bool_)
+    for j in range(n_joints):  # parents come first
+        redo[j] = changed[j] or (parent[j] >= 0 and redo[parent[j]])
+    out = np.empty((n_frames, wanted.shape[0], 3))
+    rot = np.empty((n_joints, 3, 3))
+    pos = np.empty((n_joints, 3))
+    for i in range(n_frames):
+        q = qs[i]
+        rot[:] = rot_base[i]
+        pos[:] = pos_base[i]
+        joint_frames(q, parent, kind, axis, fixed, rot, pos, redo)
+        for k in range(wanted.shape[0]):
+            p = wanted[k]
+            f = seg[p]
+            x, y, z, _, _ = _local_point(q, p, offset, sta_joint, sta)
+            for a in range(3):
+                out[i, k, a] = pos[f, a] + rot[f, a, 0] * x + rot[f, a, 1] * y + rot[f, a, 2] * z
     return out

@@ -178,12 +178,20 @@ class HandGeometry:
 TILTED_JOINTS = ("thumb_cmc_flex", "thumb_cmc_abd", "thumb_cmc_rot", "thumb_mcp_abd", "thumb_mcp_flex")
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors: np.cross's arithmetic (each product rounded, then the difference) without
+    its general-shape overhead, which dominated a calibration's finite differences."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _tilt(axis: np.ndarray, tilt: np.ndarray) -> np.ndarray:
     """``axis`` turned by the two small angles of ``tilt`` towards two directions orthogonal to it."""
     helper = _EX if abs(axis[0]) < 0.9 else _EY
-    u = np.cross(axis, helper)
+    u = _cross(axis, helper)
     u /= np.linalg.norm(u)
-    w = np.cross(axis, u)
+    w = _cross(axis, u)
     tilted = axis + tilt[0] * u + tilt[1] * w
     return tilted / np.linalg.norm(tilted)
 
@@ -195,10 +203,13 @@ def _rotvec(v: np.ndarray) -> np.ndarray:
     return kin._rotation(v / angle, angle)
 
 
+@cache
 def _nominal_thumb_base() -> np.ndarray:
-    """Thumb base at zero: x radial (+y of the palm), z dorsal, tipped 15 deg palmar."""
+    """Thumb base at zero: x radial (+y of the palm), z dorsal, tipped 15 deg palmar (read only: cached)."""
     base = np.column_stack([_EY, -_EX, _EZ])
-    return kin._rotation(_EX, np.deg2rad(-15.0)) @ base
+    rotation = kin._rotation(_EX, np.deg2rad(-15.0)) @ base
+    rotation.flags.writeable = False
+    return rotation
 
 
 @dataclass(frozen=True)
