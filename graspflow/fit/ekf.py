@@ -59,26 +59,40 @@ def update(x, P, J, y, r2):
     Returns ``(y^T S^-1 y, C, g)`` with ``C = J^T S^-1 J`` and ``g = J^T S^-1 y``: all the smoother
     needs to know of this frame's measurement."""
     n = J.shape[1]
+    C = np.empty((n, n))
+    g = np.empty(n)
+    d2 = update_into(x, P, J, y, r2, C, g, np.empty((n, n + 1)))
+    return d2, C, g
+
+
+@njit(cache=True)
+def update_into(x, P, J, y, r2, C, g, rhs):
+    """:func:`update` writing C and g into the given arrays; ``rhs`` (n, n + 1) is scratch space."""
+    n = J.shape[1]
+    dim = P.shape[0]
     M = J.T @ J / r2
     w = J.T @ y / r2
     Pqq = np.ascontiguousarray(P[:n, :n])
     # One factorisation for both: C = (I + M Pqq)^-1 M and g = (I + M Pqq)^-1 w = J^T S^-1 y.
-    rhs = np.empty((n, n + 1))
     rhs[:, :n] = M
     rhs[:, n] = w
     sol = np.linalg.solve(np.eye(n) + M @ Pqq, rhs)
-    C = 0.5 * (sol[:, :n] + sol[:, :n].T)
-    g = np.ascontiguousarray(sol[:, n])
+    for i in range(n):
+        g[i] = sol[i, n]
+        for j in range(n):
+            C[i, j] = 0.5 * (sol[i, j] + sol[j, i])
     G = np.ascontiguousarray(P[:, :n])
     x += G @ g
-    P -= (G @ C) @ G.T
-    # Symmetrise: the subtraction leaves round-off asymmetry that would grow over 10^5 frames.
-    for i in range(P.shape[0]):
-        for j in range(i + 1, P.shape[0]):
-            s = 0.5 * (P[i, j] + P[j, i])
+    GCG = (G @ C) @ G.T
+    # P <- P - G C G^T, symmetrised in the same pass: the subtraction leaves round-off asymmetry that
+    # would grow over 10^5 frames.
+    for i in range(dim):
+        P[i, i] -= GCG[i, i]
+        for j in range(i + 1, dim):
+            s = 0.5 * ((P[i, j] - GCG[i, j]) + (P[j, i] - GCG[j, i]))
             P[i, j] = s
             P[j, i] = s
-    return (y @ y) / r2 - w @ (Pqq @ g), C, g
+    return (y @ y) / r2 - w @ (Pqq @ g)
 
 
 @njit(cache=True)
@@ -140,6 +154,13 @@ def run_filter(
     state_upper = np.full(2 * n, np.inf)
     state_lower[:n] = lower
     state_upper[:n] = upper
+    K = coupled.shape[0]
+    # Work arrays of the update, allocated once: a frame with m markers seen uses J's first 3m + K rows.
+    J_all = np.empty((3 * n_points + K, n))
+    y_all = np.empty(3 * n_points + K)
+    C = np.empty((n, n))
+    g = np.empty(n)
+    work = np.empty((n, n + 1))
     for t in range(T):
         predict(x, P, dt, accel_var)
         if store_for_smoother:
@@ -158,11 +179,11 @@ def run_filter(
         n_seen[t] = m
         flags[t] = 1 if roots < min_root else 0
         if m > 0:
-            K = coupled.shape[0]
-            J = np.zeros((3 * m + K, n))
-            y = np.empty(3 * m + K)
+            J = J_all[: 3 * m + K]
+            y = y_all[: 3 * m + K]
             for c in range(K):
                 a, b = coupled[c, 0], coupled[c, 1]
+                J[3 * m + c, :] = 0.0
                 J[3 * m + c, a] = coupling_scale
                 J[3 * m + c, b] = -coupling_ratio[c] * coupling_scale
                 y[3 * m + c] = -coupling_scale * (x[a] - coupling_ratio[c] * x[b])
@@ -175,7 +196,7 @@ def run_filter(
                     for i in range(n):
                         J[3 * k + a, i] = jac[3 * p + a, free[i]]
                 k += 1
-            d2, C, g = update(x, P, J, y, r2)
+            d2 = update_into(x, P, J, y, r2, C, g, work)
             if store_for_smoother:
                 gain_C[t] = C
                 gain_g[t] = g
