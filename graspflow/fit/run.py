@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from graspflow.config.executors import map_jobs
 from graspflow.errors import ConfigError, InputError
@@ -75,9 +76,13 @@ def _calibrate(base, data, n_frames, free, rest, settings, subject, postures, us
     """One subject's calibration on ``data`` (its first ``n_frames`` moving frames, then its reference
     frames); ``used`` maps them back to the subject's frame indices."""
     frames, reference = np.arange(n_frames), np.arange(n_frames, len(data))
-    calibration = calibrate(
-        base, data, frames, free, rest, settings=settings, reference=reference, subject=subject, postures=postures
-    )
+    # One BLAS thread wherever it runs (a joblib worker has one, the main process or a threaded Dask worker
+    # would have all): the result then does not depend on the executor, and the solver's many small
+    # products are faster on one thread than shared among threads.
+    with threadpool_limits(1, user_api="blas"):
+        calibration = calibrate(
+            base, data, frames, free, rest, settings=settings, reference=reference, subject=subject, postures=postures
+        )
     calibration.frames = used[calibration.frames]
     return calibration
 
@@ -113,8 +118,12 @@ def fit_markers(
         reference_trials[subject] = set()
         if config.reference_label is not None and labels is not None:
             reference_trials[subject] = {k for k, v in labels.items() if v == config.reference_label}
-        keyed = subject_markers[["session", "trial"]].apply(tuple, axis=1).to_numpy()
-        is_reference = np.array([k in reference_trials[subject] for k in keyed])
+        keyed = pd.MultiIndex.from_frame(subject_markers[["session", "trial"]])
+        is_reference = (
+            keyed.isin(list(reference_trials[subject]))
+            if reference_trials[subject]
+            else np.zeros(len(keyed), dtype=bool)
+        )
         moving = np.flatnonzero(~is_reference)
         try:
             chosen, postures = choose_frames(
@@ -143,13 +152,14 @@ def fit_markers(
             f"{subject}: calibrated on {counts[subject][0]} frames + {counts[subject][1]} reference frames, "
             f"marker residual {calibration.residual_rms_m * 1000:.2f} mm RMS"
         )
-        for (session, trial), rows in subject_markers.groupby(["session", "trial"], sort=False):
+        grouped = subject_markers.groupby(["session", "trial"], sort=False)
+        for (session, trial), rows in grouped:
             if (session, trial) in reference_trials[subject]:
                 continue
             if config.max_trials is not None and sum(k[0] == subject for k in keys) >= config.max_trials:
                 break
             rate = float(trial_rows.loc[(subject, session, trial), "rate_hz"])
-            index = np.flatnonzero(subject_markers.index.isin(rows.index))
+            index = grouped.indices[(session, trial)]  # the group's positions in subject_markers, ascending
             jobs.append((model, positions[index], rate, free, q_locked, settings))
             # Keep only what the tables need: a group's full rows would copy every marker column.
             keys.append((subject, session, trial, rows[["frame", "time_s"]].copy()))
