@@ -46,7 +46,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="fit",
-    code_version="13",
+    code_version="14",
     section=FitConfig,
     reads=reads,
     writes=Outputs(
