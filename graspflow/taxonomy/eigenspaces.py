@@ -42,6 +42,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from graspflow.errors import DataError
 from graspflow.taxonomy.growing import OUTCOMES, grow, make_seeds, movement_index, posture_blocks
+from graspflow.taxonomy.movement_search import movement_tree
 from graspflow.taxonomy.selection import reduce_datapoints, select_eigenspaces, unify
 from graspflow.taxonomy.subspaces import (
     SIGMA_NORMS,
@@ -51,10 +52,55 @@ from graspflow.taxonomy.subspaces import (
     errors_to_all,
     reconstruction_errors,
     refit,
+    refit_all,
 )
 
 _POSITIVE = Interval(Real, 0, None, closed="neither")
 _COUNT = Interval(Integral, 1, None, closed="left")
+
+
+def _state(space: Eigenspace) -> bytes:
+    """Everything that decides how an eigenspace grows on, as bytes."""
+    parts = (space.members, space.held, space.total, space.scatter, space.mean, space.basis)
+    return np.int64(space.dimension).tobytes() + b"".join(np.ascontiguousarray(p).tobytes() for p in parts)
+
+
+def _grow_all(spaces: list[Eigenspace], pool, grow_one, max_steps: int | None) -> dict[str, int]:
+    """Grow ``spaces`` (``grow_one(space, steps)``, on ``pool``'s threads) and count the outcomes.
+
+    Seeds of one movement often take each other's postures in their first iteration (seed 0-3 takes 4-7,
+    seed 4-7 takes 0-3): the spaces then hold the same members with the same sums, to the last bit, and grow
+    on alike. So every space grows one iteration; of those whose state is then the same (bytes of members,
+    held postures, sums, mean, basis and dimension), the first grows on and the others take its result."""
+    counts = {o: 0 for o in OUTCOMES}
+
+    def add(outcome):
+        for o, c in outcome.items():
+            counts[o] += c
+
+    run = pool.map if pool else map
+    for outcome in run(lambda s: grow_one(s, 1), spaces):
+        add(outcome)
+    if max_steps == 1:
+        return counts
+    first: dict[bytes, Eigenspace] = {}
+    followers: list[tuple[Eigenspace, Eigenspace]] = []
+    for space in spaces:
+        if space.growing:
+            lead = first.setdefault(_state(space), space)
+            if lead is not space:
+                followers.append((space, lead))
+    leads = list(first.values())
+    rest = None if max_steps is None else max_steps - 1
+    ends = dict(zip(map(id, leads), run(lambda s: grow_one(s, rest), leads), strict=True))
+    for space in leads:
+        add(ends[id(space)])
+    for space, lead in followers:
+        add(ends[id(lead)])
+        space.members, space.held, space.total, space.scatter = lead.members, lead.held, lead.total, lead.scatter
+        space.dimension, space.rho, space.mean, space.basis = lead.dimension, lead.rho, lead.mean, lead.basis
+        space.growing = lead.growing
+    return counts
 
 
 class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
@@ -181,21 +227,20 @@ class MultipleEigenspaces(ClusterMixin, TransformerMixin, BaseEstimator):
         limits = self.thresholds(X)
         blocks = posture_blocks(X)
         whole = movement_index(groups) if self.growth == "movements" else None
+        # with more than one movement, candidates are searched movement by movement (the same candidates)
+        tree = movement_tree(X, whole) if whole is not None and whole.count > 1 else None
         spaces = [refit(s, X) for s in make_seeds(groups, self.seed_scope)]
         history = []
         threads = effective_n_jobs(self.n_jobs)
+
+        def grow_one(space: Eigenspace, steps: int | None) -> dict[str, int]:
+            return grow(space, X, blocks, limits, steps, whole, self.upgrade_exhausted, tree)
+
         with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
             for _cycle in range(self.max_cycles):
                 growing = [s for s in spaces if s.growing]
-                grown = (pool.map if pool else map)(
-                    lambda s: grow(s, X, blocks, limits, self.growth_iterations, whole, self.upgrade_exhausted), growing
-                )
-                counts = {o: 0 for o in OUTCOMES}
-                for outcome in list(grown):
-                    for o, c in outcome.items():
-                        counts[o] += c
-                for s in growing:
-                    refit(s, X)
+                counts = _grow_all(growing, pool, grow_one, self.growth_iterations)
+                refit_all(growing, X)
                 before = len(spaces)
                 spaces = reduce_datapoints(spaces, X, limits, n_jobs=self.n_jobs)
                 spaces = select_eigenspaces(spaces, X, limits)

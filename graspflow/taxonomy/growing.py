@@ -1,9 +1,10 @@
 """Growing eigenspaces (the eigenspaces paper, 3.1.1 and 3.1.2.1): seeds of adjacent postures, then each eigenspace
-takes
-the non-members it reconstructs best while its error allows, raising its dimension when it must.
+takes the non-members it reconstructs best while its error allows, raising its dimension when it must.
 
-The candidate search reads the postures in compact blocks in best-first order; one compiled call grows an
-eigenspace until it stops and releases the GIL, so eigenspaces grow in parallel threads.
+The candidate search reads the postures in compact blocks in best-first order, or, when growing keeps to
+whole movements, movement by movement (:mod:`~graspflow.taxonomy.movement_search`; the same candidates);
+one compiled call grows an eigenspace until it stops and releases the GIL, so eigenspaces grow in
+parallel threads.
 """
 
 from __future__ import annotations
@@ -15,7 +16,17 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from graspflow.taxonomy.movement_search import (
+    _TIE_SLACK,
+    Movements,
+    MovementTree,
+    _offer,
+    movement_candidates,
+    movement_index,
+)
 from graspflow.taxonomy.subspaces import Eigenspace, Thresholds, _squared_delta, rho_by_dimension
+
+__all__ = ["MovementTree", "Movements", "grow", "make_seeds", "movement_index", "posture_blocks"]
 
 
 @dataclass(frozen=True)
@@ -67,34 +78,6 @@ def make_seeds(groups: np.ndarray, scope: int) -> list[Eigenspace]:
         for a, b in itertools.pairwise(edges):
             seeds.append(Eigenspace(members=np.arange(a, b, dtype=np.int64), dimension=0))
     return seeds
-
-
-@dataclass(frozen=True)
-class Movements:
-    """Which movement each posture belongs to, for growing that keeps to whole movements:
-    ``of[i]`` is posture i's movement, ``rows[start[m]:start[m + 1]]`` the postures of movement m."""
-
-    of: np.ndarray
-    rows: np.ndarray
-    start: np.ndarray
-
-    @property
-    def count(self) -> int:
-        return len(self.start) - 1
-
-
-def movement_index(groups: np.ndarray) -> Movements:
-    """:class:`Movements` of the movement labels ``groups`` (one per posture, any hashable values)."""
-    _, of = np.unique(groups, return_inverse=True)
-    of = of.astype(np.int64).ravel()
-    rows = np.argsort(of, kind="stable").astype(np.int64)
-    start = np.r_[0, np.cumsum(np.bincount(of))].astype(np.int64)
-    return Movements(of, rows, start)
-
-
-# Extra places in the candidate heap: the postures just past the ``count``-th smallest delta, so that those
-# tied with it are seen without a second search.
-_TIE_SLACK = 4
 
 
 @njit(cache=True, nogil=True)
@@ -264,30 +247,6 @@ def _tied_candidates(
     return np.sort(np.concatenate((chosen, tied[: count - len(chosen)])))
 
 
-@njit(cache=True, nogil=True)
-def _offer(heap_value, heap_row, n, value, row):
-    """Put (value, row) into a max-heap of capacity len(heap_value) holding n entries, dropping the
-    largest when full; returns the new count."""
-    if n < len(heap_value):  # sift up from the end
-        k = n
-        n += 1
-        while k > 0 and heap_value[(k - 1) // 2] < value:
-            heap_value[k], heap_row[k] = heap_value[(k - 1) // 2], heap_row[(k - 1) // 2]
-            k = (k - 1) // 2
-    else:  # replace the largest and sift down
-        k = 0
-        while 2 * k + 1 < n:
-            child = 2 * k + 1
-            if child + 1 < n and heap_value[child + 1] > heap_value[child]:
-                child += 1
-            if heap_value[child] <= value:
-                break
-            heap_value[k], heap_row[k] = heap_value[child], heap_row[child]
-            k = child
-    heap_value[k], heap_row[k] = value, row
-    return n
-
-
 _ACCEPTED, _UPGRADED, _REVERTED = 0, 1, 2
 
 
@@ -351,27 +310,39 @@ def grow(
     max_steps: int | None = None,
     movements: Movements | None = None,
     upgrade_exhausted: bool = False,
+    tree: MovementTree | None = None,
 ) -> dict[str, int]:
     """Grow one eigenspace until it stops (3.1.2.1), or for at most ``max_steps`` iterations: each takes the
     at most ``size`` non-members of smallest delta under delta_th (a best-first search over the blocks) and
     applies the accept / upgrade / revert test of :func:`_grown`, all in compiled code. With ``movements``,
     a posture of a movement the eigenspace holds none of is a candidate only if the eigenspace explains
     that whole movement (every posture of it under delta_th); without, any posture is (the paper's reading).
+    With ``tree`` (:func:`~graspflow.taxonomy.movement_search.movement_tree` of ``movements``) the candidates
+    are searched movement by movement instead of in the blocks; they are the same.
     A space grows independently of the others, so spaces can grow in parallel threads (the kernel releases
     the GIL). Returns how many iterations ended with each of :data:`OUTCOMES`."""
     moves = movements if movements is not None else _one_movement(len(X))
+    if tree is not None and movements is None:
+        raise ValueError("grow: a movement tree needs the movements it was built from")
     if len(getattr(_scratch, "inside", ())) != len(X) or len(_scratch.own) != moves.count:
         _scratch.inside, _scratch.seen = np.zeros(len(X), dtype=np.bool_), np.zeros(len(X), dtype=np.bool_)
         _scratch.own, _scratch.verdict = np.zeros(moves.count, dtype=np.bool_), np.zeros(moves.count, dtype=np.int8)
         _scratch.touched = np.zeros(moves.count, dtype=np.int64)
+        _scratch.own_list = np.zeros(moves.count, dtype=np.int64)
+        _scratch.identity = np.arange(len(X), dtype=np.int64)
     inside, seen = _scratch.inside, _scratch.seen
+    # the movement search reads the membership mask by row, the block search by position in block order
+    position = blocks.position if tree is None else _scratch.identity
+    t = _NO_TREE if tree is None else tree
     held = space.members if space.held is None else space.held
     members, held, total, scatter, dimension, rho, mean, basis, counts, stopped = _grow_until_stopped(
-        X, blocks.points, blocks.order, blocks.position, blocks.start, blocks.centres, blocks.radii, inside, seen,
+        X, blocks.points, blocks.order, position, blocks.start, blocks.centres, blocks.radii, inside, seen,
         space.members, held, space.total, space.scatter, space.dimension, space.rho, space.mean, space.basis,
         limits.delta, limits.squared_tie, limits.rho_upgrade, limits.rho_accept, limits.max_dimension,
         2**62 if max_steps is None else max_steps, moves.of, moves.rows, moves.start, _scratch.own, _scratch.verdict,
-        _scratch.touched, upgrade_exhausted,
+        _scratch.touched, upgrade_exhausted, tree is not None, _scratch.own_list,
+        t.order, t.slot, t.means, t.axes, t.start, t.points, t.rows, t.along, t.off, t.longest,
+        t.centre, t.radius, t.child, t.first, t.stop,
     )  # fmt: skip
     space.members, space.held, space.total, space.scatter = members, held, total, scatter
     space.dimension, space.rho, space.mean, space.basis = int(dimension), float(rho), mean, basis
@@ -381,6 +352,14 @@ def grow(
 
 _scratch = threading.local()  # per thread: membership masks that the growing kernel leaves cleared
 
+_NO_TREE = MovementTree(
+    order=np.zeros(1, dtype=np.int64), slot=np.zeros(1, dtype=np.int64), means=np.zeros((1, 1)),
+    axes=np.zeros((1, 1)), start=np.zeros(2, dtype=np.int64), points=np.zeros((1, 1)),
+    rows=np.zeros(1, dtype=np.int64), along=np.zeros(1), off=np.zeros(1), longest=1, centre=np.zeros((1, 1)),
+    radius=np.zeros(1), child=np.full((1, 2), -1, dtype=np.int64), first=np.zeros(1, dtype=np.int64),
+    stop=np.zeros(1, dtype=np.int64),
+)  # fmt: skip
+
 
 def _one_movement(n: int) -> Movements:
     """All ``n`` postures as one movement: every eigenspace holds it, so growing is not restricted."""
@@ -388,32 +367,65 @@ def _one_movement(n: int) -> Movements:
 
 
 @njit(cache=True, nogil=True)
+def _hold_movements(rows, move_of, own, own_list, n_own):
+    """Mark the movements of ``rows`` as held, listing the new ones in ``own_list``; returns the new count."""
+    for row in rows:
+        m = move_of[row]
+        if not own[m]:
+            own[m] = True
+            own_list[n_own] = m
+            n_own += 1
+    return n_own
+
+
+@njit(cache=True, nogil=True)
+def _candidates(
+    by_movement, X, points, order, start, centres, radii, inside, own, own_list, n_own, verdict, touched,
+    move_of, move_rows, move_start, tree_order, slot, means, axes, tree_start, tree_points, tree_rows, along, off,
+    longest, node_centre, node_radius, child, first, stop, mean, basis, delta_th, size, tie,
+):  # fmt: skip
+    """The candidates of one growing iteration, by the movement search or the block search (the same)."""
+    if by_movement:
+        return movement_candidates(
+            inside, own, own_list, n_own, tree_order, slot, means, axes, tree_start, tree_points, tree_rows, along,
+            off, longest, node_centre, node_radius, child, first, stop, mean, basis, delta_th, size, tie,
+        )  # fmt: skip
+    return _block_candidates(
+        points, order, start, centres, radii, inside, mean, basis, delta_th, size, tie,
+        X, move_of, move_rows, move_start, own, verdict, touched,
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
 def _grow_until_stopped(
     X, points, order, position, start, centres, radii, inside, seen, members, held, total, scatter, dimension, rho,
     mean, basis, delta_th, tie, rho_upgrade, rho_accept, max_dimension, max_steps,
-    move_of, move_rows, move_start, own, verdict, touched, upgrade_exhausted,
+    move_of, move_rows, move_start, own, verdict, touched, upgrade_exhausted, by_movement, own_list,
+    tree_order, slot, means, axes, tree_start, tree_points, tree_rows, along, off, longest,
+    node_centre, node_radius, child, first, stop,
 ):  # fmt: skip
-    inside[position[members]] = True  # by position in block order, as the search reads it
+    inside[position[members]] = True  # by the position the search reads it at
     seen[held] = True
-    own[move_of[members]] = True
+    n_own = _hold_movements(members, move_of, own, own_list, 0)
     counts = np.zeros(6, dtype=np.int64)
     entered, novel = [members], [held]  # sorted arrays whose union is the new members / held postures
     size, stopped = len(members), False
     for _ in range(max_steps):
-        chosen = _block_candidates(
-            points, order, start, centres, radii, inside, mean, basis, delta_th, size, tie,
-            X, move_of, move_rows, move_start, own, verdict,
-            touched,
+        chosen = _candidates(
+            by_movement, X, points, order, start, centres, radii, inside, own, own_list, n_own, verdict, touched,
+            move_of, move_rows, move_start, tree_order, slot, means, axes, tree_start, tree_points, tree_rows, along,
+            off, longest, node_centre, node_radius, child, first, stop, mean, basis, delta_th, size, tie,
         )  # fmt: skip
         if len(chosen) == 0 and upgrade_exhausted and dimension < min(size - 1, X.shape[1] - 1, max_dimension):
             # No posture under delta_th of the eigenspace as it is: the one with a direction more (never all
             # of the data's) may reach on along its members' spread, where rho stays under rho_th1.
             wider, rho_wider = _wider(size, total, scatter, dimension)
             if rho_wider < rho_accept:
-                chosen = _block_candidates(
-                    points, order, start, centres, radii, inside, mean, wider, delta_th, size, tie,
-                    X, move_of, move_rows, move_start, own, verdict,
-                    touched,
+                chosen = _candidates(
+                    by_movement, X, points, order, start, centres, radii, inside, own, own_list, n_own, verdict,
+                    touched, move_of, move_rows, move_start, tree_order, slot, means, axes, tree_start, tree_points,
+                    tree_rows, along, off, longest, node_centre, node_radius, child, first, stop, mean, wider,
+                    delta_th, size, tie,
                 )  # fmt: skip
                 if len(chosen):
                     dimension, basis = dimension + 1, wider
@@ -430,7 +442,7 @@ def _grow_until_stopped(
         first_time = np.array([not seen[row] for row in chosen])
         inside[position[chosen]] = True
         seen[chosen] = True
-        own[move_of[chosen]] = True
+        n_own = _hold_movements(chosen, move_of, own, own_list, n_own)
         entered.append(chosen)
         fresh = first_time.any()
         if fresh:
@@ -440,7 +452,7 @@ def _grow_until_stopped(
     members, held = _sorted_union(entered), _sorted_union(novel)
     inside[position[members]] = False
     seen[held] = False
-    own[move_of[members]] = False
+    own[own_list[:n_own]] = False
     return members, held, total, scatter, dimension, rho, mean, basis, counts, stopped
 
 

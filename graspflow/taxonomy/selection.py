@@ -57,19 +57,19 @@ def _pair_errors(X, point, owner, means, bases, dims):
 
 
 @njit(cache=True, nogil=True)
-def _best_pairs(X, point, offsets, lo, hi, means, bases, dims, keep, tie):
-    """For the pairs ``lo:hi`` (pair i: posture point[i] in the space j with offsets[j] <= i < offsets[j + 1]),
-    each posture's ``keep`` smallest deltas and their pairs, in order (deltas within ``tie``: the earlier
-    pair)."""
-    best_error = np.full((len(X), keep), np.inf)
-    best_pair = np.full((len(X), keep), -1, dtype=np.int64)
-    centred = np.empty(X.shape[1])
+def _best_pairs(n_postures, offsets, lo, hi, twin, twin_offsets, twin_point, twin_error, keep, tie):
+    """For the pairs ``lo:hi`` (pair i: member i - offsets[j] of the space j with offsets[j] <= i <
+    offsets[j + 1]), each posture's ``keep`` smallest deltas and their pairs, in order (deltas within ``tie``:
+    the earlier pair). Space j's members and their deltas are those of its twin group ``twin[j]``:
+    ``twin_point`` and ``twin_error`` from ``twin_offsets[twin[j]]`` on."""
+    best_error = np.full((n_postures, keep), np.inf)
+    best_pair = np.full((n_postures, keep), -1, dtype=np.int64)
     j = np.searchsorted(offsets, lo, side="right") - 1
     for i in range(lo, hi):
         while i >= offsets[j + 1]:
             j += 1
-        p = point[i]
-        e = np.sqrt(_squared_delta(X[p], means[j], bases[j, : dims[j]], centred))  # as member_errors
+        at = twin_offsets[twin[j]] + i - offsets[j]
+        p, e = twin_point[at], twin_error[at]
         if e < best_error[p, keep - 1] - tie:
             k = keep - 1
             while k > 0 and best_error[p, k - 1] > e + tie:
@@ -102,21 +102,29 @@ def best_memberships(
     """For each eigenspace, which of its members it reconstructs among the ``keep`` best of all eigenspaces
     holding that posture (deltas within ``tie``: the earlier eigenspace). The (eigenspace, member) pairs are cut into
     ``threads`` ranges whose per-posture best lists are merged; no error is stored per pair (about
-    2 x 10^8 pairs in the first cycle at 100,000 postures)."""
-    point = np.concatenate([s.members for s in spaces])
+    2 x 10^8 pairs in the first cycle at 100,000 postures). Eigenspaces that share their arrays (twins from
+    :func:`~graspflow.taxonomy.subspaces.refit_all`) share their members' deltas, computed once."""
+    twins: dict[tuple[int, int, int], int] = {}
+    twin = np.empty(len(spaces), dtype=np.int64)
+    distinct = []
+    for j, space in enumerate(spaces):
+        twin[j] = twins.setdefault((id(space.members), id(space.mean), id(space.basis)), len(distinct))
+        if twin[j] == len(distinct):
+            distinct.append(space)
+    _, twin_point, twin_error = member_errors(distinct, X)
+    twin_offsets = np.r_[0, np.cumsum([s.size for s in distinct])].astype(np.int64)
     offsets = np.r_[0, np.cumsum([s.size for s in spaces])].astype(np.int64)
-    means, bases, dims = _stacked(spaces)
-    cuts = np.linspace(0, len(point), threads + 1).astype(np.int64)
+    cuts = np.linspace(0, offsets[-1], threads + 1).astype(np.int64)
 
     def part(k):
-        return _best_pairs(X, point, offsets, cuts[k], cuts[k + 1], means, bases, dims, keep, tie)
+        return _best_pairs(len(X), offsets, cuts[k], cuts[k + 1], twin, twin_offsets, twin_point, twin_error, keep, tie)
 
     with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
         parts = list((pool.map if pool else map)(part, range(threads)))
     error, pair = parts[0]
     for other in parts[1:]:
         error, pair = _merged_best(error, pair, *other, tie)
-    kept = np.zeros(len(point), dtype=bool)
+    kept = np.zeros(offsets[-1], dtype=bool)
     kept[pair[pair >= 0]] = True
     return np.split(kept, offsets[1:-1])  # the pairs are laid out space by space
 

@@ -130,6 +130,24 @@ def refit(space: Eigenspace, X: np.ndarray, limits: Thresholds | None = None) ->
     return space
 
 
+def refit_all(spaces: list[Eigenspace], X: np.ndarray) -> None:
+    """:func:`refit` each of ``spaces``; eigenspaces with the same members and dimension (many seeds grow
+    into the same eigenspace) share one refit, the very arrays, so that they are the same numbers and tie
+    exactly."""
+    fitted: dict[tuple, list[Eigenspace]] = {}
+    for space in spaces:
+        m = space.members
+        key = (space.dimension, len(m), int(m[0]) if len(m) else -1, int(m[-1]) if len(m) else -1, int(m.sum()))
+        twin = next((t for t in fitted.get(key, ()) if np.array_equal(t.members, m)), None)
+        if twin is None:
+            fitted.setdefault(key, []).append(refit(space, X))
+            continue
+        if space.held is not None and np.array_equal(space.held, m):
+            space.held = twin.members
+        space.members, space.dimension, space.rho = twin.members, twin.dimension, twin.rho
+        space.mean, space.basis, space.total, space.scatter = twin.mean, twin.basis, twin.total, twin.scatter
+
+
 def signed_directions(directions: np.ndarray) -> np.ndarray:
     """Eigenvectors with a sign that does not depend on the LAPACK build: each row's largest component
     (the first of those within 1e-6 of it) is positive."""
