@@ -11,11 +11,10 @@ import pytest
 from scipy.optimize import nnls
 from sklearn.exceptions import ConvergenceWarning
 
+from graspflow.decompose.columns import compress_columns, expand_components
 from graspflow.decompose.multimodal import MODALITIES, nmse, stack_modalities, sweep
 from graspflow.decompose.nmfsc import (
     SparseNMF,
-    compress_columns,
-    expand_components,
     hoyer_projection,
     hoyer_projection_iterative,
     l1_for_sparseness,

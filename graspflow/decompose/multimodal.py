@@ -134,7 +134,8 @@ def fit_methods(
     from sklearn.cluster import KMeans
     from sklearn.utils.extmath import svd_flip
 
-    from graspflow.decompose.nmfsc import SparseNMF, compress_columns, expand_components
+    from graspflow.decompose.columns import compress_columns, expand_components
+    from graspflow.decompose.nmfsc import SparseNMF
 
     sizes = sorted({min(int(k), len(X)) for k in sizes})
     fitted: dict[int, _Method] = {}

@@ -34,6 +34,8 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, check_non_negative, validate_data
 
+from graspflow.decompose.columns import compress_columns, expand_components
+
 _EPS = 1e-12
 
 
@@ -385,10 +387,8 @@ class SparseNMF(TransformerMixin, BaseEstimator):
         def objective(H, XWt, WtW):
             return 0.5 * (xx - 2.0 * np.einsum("ij,ij->", XWt, H) + np.einsum("ij,ij->", H @ WtW, H))
 
-        # Free components are extrapolated after each accepted iteration (Ang and Gillis 2019): the next
-        # iteration starts from W + beta (W - W_previous), beta growing while that pays and shrinking after
-        # an extrapolated iteration that would raise the objective, which is then discarded and taken again
-        # from the last iterate. Constrained components are not (the extrapolated point would leave the set).
+        # Free components are extrapolated after each kept iteration (Ang and Gillis 2019; docs/decompose.md);
+        # an extrapolated iteration that would raise the objective is discarded and retaken from the last iterate.
         extrapolate = sw is None
         beta, beta_max = _BETA_START, 1.0
         XWt, WtW = X @ Wt, Wt.T @ Wt
@@ -464,37 +464,6 @@ class SparseNMF(TransformerMixin, BaseEstimator):
     def inverse_transform(self, H):
         check_is_fitted(self, "components_")
         return np.asarray(H) @ self.components_
-
-
-def compress_columns(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """X without its all-zero columns and with equal columns merged: a column that occurs c times is kept
-    once, times sqrt(c). Returns the compressed matrix, each original column's compressed column (-1 for a
-    zero column) and the scale sqrt(c) of each compressed column.
-
-    With the components free of constraints, NMF's objective separates over feature columns: the best
-    loadings of a zero column are zero and equal columns have equal best loadings, and loadings w of a
-    merged column stand for w / sqrt(c) in each of its copies with the same objective. Binary silhouettes
-    and contact images repeat many columns (the lab's cups: 31,690 features, 11,686 distinct non-zero)."""
-    nonzero = np.flatnonzero((X != 0).any(axis=0))
-    columns = np.ascontiguousarray(X[:, nonzero].T) + 0.0  # + 0.0: -0.0 and 0.0 the same bytes
-    # Equal columns found by their bytes in a hash table: linear in the matrix, where sorting the columns
-    # (np.unique with axis=0) takes seconds at 31,690 x 413. Compressed columns in order of first occurrence.
-    first_of: dict[bytes, int] = {}
-    inverse = np.array([first_of.setdefault(column.tobytes(), len(first_of)) for column in columns], dtype=np.intp)
-    counts = np.bincount(inverse, minlength=len(first_of))
-    firsts = np.unique(inverse, return_index=True)[1]
-    scale = np.sqrt(counts.astype(np.float64))
-    where = np.full(X.shape[1], -1)
-    where[nonzero] = inverse
-    return np.ascontiguousarray(columns[firsts].T * scale), where, scale
-
-
-def expand_components(W: np.ndarray, where: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """Components over the compressed columns back over the original ones (zero where a column was zero)."""
-    full = np.zeros((len(W), len(where)))
-    kept = where >= 0
-    full[:, kept] = (W / scale)[:, where[kept]]
-    return full
 
 
 def _revive_columns(M: np.ndarray, target: float, rng) -> np.ndarray:
