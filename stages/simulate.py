@@ -118,7 +118,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="simulate",
-    code_version="12",
+    code_version="13",
     section=SimulateConfig,
     reads=reads,
     writes=Outputs(tables=("grasps", "sweeps"), files=(SNAPSHOTS, SYNERGY_SNAPSHOTS, FAILURES)),

@@ -121,6 +121,13 @@ class RobotHand:
                 raise InputError(f"map: hand {spec.name}: fixed joint {joint} follows another joint")
         z_rest = np.clip(0.0, self.coupling.lower, self.coupling.upper)
         self.rest = self.coupling.joint_values(z_rest)
+        # The open hand of a grasp trial: the rest posture with the registry's ``open`` joints, clipped.
+        self.open = self.rest.copy()
+        for joint, value in spec.open.items():
+            if joint not in self.joints:
+                raise InputError(f"map: hand {spec.name}: the open hand names no joint {joint!r} of the model")
+            k = self.joints.index(joint)
+            self.open[k] = float(np.clip(value, self.lower[k], self.upper[k]))
         self.free = np.array([k for k, j in enumerate(coordinates) if j not in spec.fixed_joints], dtype=np.int64)
         # The cold start of tip retargeting: free coordinates mid-range, fixed ones (a wrist) at rest,
         # where the palm alignment was taken.

@@ -79,6 +79,9 @@ class HandSpec(_Strict):
     # the actuators that kinematic enveloping closes (graspflow.sim.envelope), with the sign of a closing
     # control change: the flexion servos, not spread, rotation or the wrist
     envelope: dict[str, Literal[-1, 1]] = Field(default_factory=dict)
+    # joint -> value (rad): the open hand a grasp trial starts from where it is not the rest posture (every
+    # joint at zero clipped into its range); joints not named stay at rest
+    open: dict[str, float] = Field(default_factory=dict)
     # source ("human": gabiccini26 names, "icub9": the iCub's encoders) -> robot joint ->
     # {source joint: gain, offset: value}
     joint_map: dict[Literal["human", "icub9"], dict[str, dict[str, float]]] = Field(default_factory=dict)
@@ -160,6 +163,7 @@ def left_spec(right: HandSpec) -> HandSpec:
                 for f, leaders in right.couplings.items()
             },
             "envelope": {named(a): sign for a, sign in right.envelope.items()},
+            "open": {named(j): value for j, value in right.open.items()},
             "joint_map": {source: table(rows) for source, rows in right.joint_map.items()},
             "left": None,
         }

@@ -189,7 +189,7 @@ def _preshapes(name: str, hand: RobotHand, cfg: SimulateConfig, tables: Mapping[
         key = (mode, k, obj if mode in ("grasp_type", "posture") else "")
         if key not in found:
             if mode == "enveloping":
-                found[key] = hand.rest
+                found[key] = hand.open
             elif mode == "policy":
                 found[key] = policy_preshape(tables["robot_policies"], hand, name, cfg.policy_object, k)
             elif mode == "grasp_type":

@@ -185,19 +185,19 @@ def run_trial(
     after_hold: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
     grasp: np.ndarray | None = None,
 ) -> TrialResult:
-    """The trial from the hand's rest posture, ``approach_m`` back from the grasp pose (the kinaesthetic paper: within
-    5 cm of the grasping point): the controls ramp to ``preshape``'s, the hand moves in, closes to ``grasp``'s
-    controls where there is a grasp posture, envelops, rises ``lift_m``, and from the lifted state each
-    direction's pull starts afresh. ``after_hold`` sees the state after the lift and hold, lifted or not (a
-    snapshot)."""
+    """The trial from the hand's open posture (``RobotHand.open``), ``approach_m`` back from the grasp pose
+    (the kinaesthetic paper: within 5 cm of the grasping point): the controls ramp to ``preshape``'s, the hand
+    moves in, closes to ``grasp``'s controls where there is a grasp posture, envelops, rises ``lift_m``, and
+    from the lifted state each direction's pull starts afresh. ``after_hold`` sees the state after the lift
+    and hold, lifted or not (a snapshot)."""
     model = scene.model
     data = mujoco.MjData(model)
     open_ctrl = np.zeros(0)
     grasp_position = np.zeros(3)
     turn = raised = backoff = overlap = 0.0
     if hand is not None:
-        data.qpos[scene.hand_qpos] = hand.rest
-        open_ctrl = command(hand.ctrl(hand.rest))
+        data.qpos[scene.hand_qpos] = hand.open
+        open_ctrl = command(hand.ctrl(hand.open))
         data.ctrl[scene.hand_actuators] = open_ctrl
         grasp_position, quaternion, turn, raised, backoff, overlap = _clear_start(scene, data, settings)
         _place_hand(scene, data, grasp_position - settings.approach_m * scene.palm_normal, quaternion)

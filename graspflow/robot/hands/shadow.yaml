@@ -23,6 +23,12 @@ fixed_joints: [rh_WRJ1, rh_WRJ2]
 # Enveloping closes the flexion servos (J0 is the J1 + J2 tendon); the thumb's J2 and J1 flex it.
 envelope: {rh_A_THJ2: 1, rh_A_THJ1: 1, rh_A_FFJ3: 1, rh_A_FFJ0: 1, rh_A_MFJ3: 1, rh_A_MFJ0: 1, rh_A_RFJ3: 1,
            rh_A_RFJ0: 1, rh_A_LFJ3: 1, rh_A_LFJ0: 1}
+# The open hand: at zero the thumb lies along the index in front of the palm, where a side approach puts the
+# object (1.6-2.7 mm inside the cuboid, receiver, fencing handle and banana at the grasp pose), so that any
+# thumb opposition of a preshape sweeps through the object and pushes it off the palm. Open, THJ5 and THJ4 are
+# at their model limits (-60 and 70 degrees): the thumb-index fingertip aperture is the widest the thumb's range
+# gives (231 mm against 129 mm at zero; a 5-degree scan of both), and the thumb points radially out of the palm.
+open: {rh_THJ5: -1.0472, rh_THJ4: 1.22173}
 joint_map:
   human:
     rh_WRJ1: {wrist_flex: 1.0}
