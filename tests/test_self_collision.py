@@ -113,3 +113,28 @@ def test_separated_postures_of_coupled_hands_stay_coupled(name):
     np.testing.assert_allclose(hand.coupling.enforce(solved), solved, atol=1e-12)
     assert np.all(solved >= hand.lower - 1e-9) and np.all(solved <= hand.upper + 1e-9)
     assert max(hand.self_penetration(q) for q in solved) <= solver.options.overlap_tolerance + 1e-9
+
+
+@pytest.mark.shared
+def test_the_shadow_opens_its_thumb_out_of_the_palm_and_its_left_hand_alike(hands, menagerie_root):
+    """A trial's open hand: the Shadow's thumb rotated and abducted to its limits (the widest thumb-index
+    aperture of its range), every other joint at rest; the left hand opens the same way; the other hands
+    open at rest. A joint the model does not have is a one-line error."""
+    from graspflow.errors import InputError
+    from graspflow.robot.registry import hand_spec
+
+    shadow = hands["shadow"]
+    moved = {shadow.joints[k] for k in np.flatnonzero(shadow.open != shadow.rest)}
+    assert moved == {"rh_THJ5", "rh_THJ4"}
+    for joint, limit in (("rh_THJ5", shadow.lower), ("rh_THJ4", shadow.upper)):
+        k = shadow.joints.index(joint)
+        assert abs(shadow.open[k] - limit[k]) < 1e-4
+    aperture = [np.linalg.norm(np.subtract(*shadow.tips(q)[:2])) for q in (shadow.rest, shadow.open)]
+    assert aperture[0] < 0.15 and aperture[1] > 0.2  # 129 mm at rest, 231 mm open
+    left = load_hand("shadow_left", menagerie_root=menagerie_root)
+    np.testing.assert_array_equal(left.open, shadow.open)
+    for name in ("allegro", "leap"):
+        np.testing.assert_array_equal(hands[name].open, hands[name].rest)
+    spec = hand_spec("shadow").model_copy(update={"open": {"rh_THJ9": 0.1}})
+    with pytest.raises(InputError, match="open hand names no joint 'rh_THJ9'"):
+        load_hand("shadow", menagerie_root=menagerie_root, spec=spec)
