@@ -38,6 +38,7 @@ decompose:
   keypoints: {selection: final}                 # the contactpose paper itself: the ContactPose hands' keypoint angles
   temporal: {subject: icub, primitives: 3, clusters: 7}
   multimodal: {path: ../data/lab/cups/multimodal.parquet}
+  executor: {kind: joblib, workers: 2}          # the multimodal sweep: one job per method, the longest first
 map:
   # shadow, allegro, leap: MuJoCo Menagerie models ($MENAGERIE_ROOT, else the mujoco-menagerie package);
   # icub and rbo3 (an approximation) are built by graspflow

@@ -58,7 +58,9 @@ def run(ctx: StageContext) -> StageResult:
         shapes = read_provenance(path).get("extra", {}).get("shapes")
         if shapes is None:
             raise InputError(f"{path}: no image shapes in its provenance (expected the lab's multimodal table)")
-        multimodal = multimodal_tables(read_table(path), shapes, cfg.multimodal, seed, ctx.progress("multimodal fits"))
+        multimodal = multimodal_tables(
+            read_table(path), shapes, cfg.multimodal, seed, ctx.progress("multimodal fits"), cfg.executor
+        )
         tables.update(multimodal.tables)
         summary += multimodal.summary
     return StageResult(tables, summary)
@@ -66,7 +68,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="decompose",
-    code_version="9",
+    code_version="10",
     section=DecomposeConfig,
     reads=reads,
     writes=Outputs(tables=DECOMPOSE_TABLES),

@@ -227,6 +227,20 @@ def test_multimodal_sweep_predicts_missing_modalities_from_measured_ones():
         assert t2.loc[method, "nmse_measured_test"] <= t2.loc[method, "nmse_all_test"] + 0.05
 
 
+def test_the_sweep_gives_the_same_tables_on_two_workers_as_in_process():
+    """One job per method, each with one BLAS thread: the tables do not depend on where the jobs ran."""
+    from graspflow.config.executors import JoblibExecutor
+
+    frame, shapes = _cups_like(np.random.default_rng(13))
+    data = stack_modalities(frame, shapes, "balanced", (frame.split == "train").to_numpy())
+    methods, sizes = ("pca", "nmf", "nmfsc", "kmeans"), (4, "all")
+    here = sweep(data, methods, sizes, predict_components=(4,), sparseness=0.5)
+    there = sweep(data, methods, sizes, predict_components=(4,), sparseness=0.5, executor=JoblibExecutor(workers=2))
+    for a, b in zip(here, there, strict=True):
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
+    assert list(here[0]["method"]) == [m for m in methods for _ in sizes]  # in the order asked, not the run order
+
+
 def test_row_space_pca_and_kmeans_are_scikit_learns_on_the_features():
     from sklearn.cluster import KMeans
     from sklearn.decomposition import PCA

@@ -6,6 +6,7 @@ from typing import Literal
 
 from pydantic import Field, PositiveFloat, PositiveInt
 
+from graspflow.config.executors import Executor, JoblibExecutor
 from graspflow.config.types import ResolvedPath, StrictModel
 from graspflow.postures.config import JOINTS_HELP, PostureRows
 from graspflow.postures.joints import JointChoice
@@ -73,3 +74,4 @@ class DecomposeConfig(StrictModel):
     )
     temporal: TemporalConfig | None = None
     multimodal: MultimodalConfig | None = None
+    executor: Executor = Field(JoblibExecutor(), description="where the multimodal sweep's methods run (one job each)")

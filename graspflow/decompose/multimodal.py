@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from graspflow.config.executors import DaskExecutor, JoblibExecutor, map_jobs
 from graspflow.errors import InputError
 
 MODALITIES = ("depth", "silhouette", "contact", "markers", "grasp_onehot")
@@ -204,6 +205,11 @@ def fingertip_positions(data: MultimodalData, X: np.ndarray) -> np.ndarray:
     return xyz[:, [names.index(n) for n in FINGERTIP_MARKERS]]
 
 
+# The sweep's methods from the longest to the shortest (measured on the lab's cups), so that on two workers
+# NMF and NMF-SC start at once and k-means and PCA fill in beside them.
+_LONGEST_FIRST = ("nmf", "nmfsc", "kmeans", "pca")
+
+
 def sweep(
     data: MultimodalData,
     methods: tuple[str, ...],
@@ -214,33 +220,61 @@ def sweep(
     max_iter: int = 2000,
     tol: float = 1e-4,
     sparseness: float = 0.7,
+    executor: JoblibExecutor | DaskExecutor | None = None,
     progress=lambda items: items,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Table 1 (NMSE from all modalities, train and test) and Table 2 (encodings from the measured
     modalities: NMSE of all (AM) and measured (MM) modalities, contact-centroid error E_m in pixels and
-    fingertip error E_t in mm), training on the ``train`` split's objects and testing on the others."""
+    fingertip error E_t in mm), training on the ``train`` split's objects and testing on the others.
+
+    Each method is one job on ``executor`` (default: in this process); a job computes with one BLAS thread,
+    so the tables are the same wherever and beside whatever it runs."""
     train = (data.samples["split"] == "train").to_numpy()
     if train.all() or not train.any():
         raise InputError("multimodal data: need samples of both splits (train and test objects)")
+    order = sorted(methods, key=lambda m: _LONGEST_FIRST.index(m) if m in _LONGEST_FIRST else len(_LONGEST_FIRST))
+    jobs = [(data, m, components, predict_components, seed, max_iter, tol, sparseness) for m in order]
+    results = dict(
+        zip(order, map_jobs(executor or JoblibExecutor(workers=1), method_tables, jobs, progress), strict=True)
+    )
+    table1 = {(m, k): row for m in methods for k, row in results[m][0].items()}
+    table2 = {(m, k): row for m in methods for k, row in results[m][1].items()}
+    keys = [(m, str(k)) for m in methods for k in components]
+    return (
+        pd.DataFrame([{"method": m, "components": k, **table1[m, k]} for m, k in keys]),
+        pd.DataFrame([{"method": m, "components": k, **table2[m, k]} for m, k in keys if (m, k) in table2]),
+    )
+
+
+def method_tables(
+    data: MultimodalData,
+    method: str,
+    components: tuple[int | str, ...],
+    predict_components: tuple[int, ...],
+    seed: int,
+    max_iter: int,
+    tol: float,
+    sparseness: float,
+) -> tuple[dict[str, dict[str, float]], dict[str, dict[str, float]]]:
+    """One method's rows of Table 1 and Table 2, by number of components, computed with one BLAS thread."""
+    from threadpoolctl import threadpool_limits
+
+    train = (data.samples["split"] == "train").to_numpy()
     X_train, X_test = data.X[train], data.X[~train]
     measured = data.columns(MEASURED)
-    table1, table2 = {}, {}
     sizes = [len(X_train) if k == "all" else int(k) for k in components]
-    for method in progress(methods):
+    table1, table2 = {}, {}
+    with threadpool_limits(1):
         fitted = fit_methods(X_train, method, sizes, seed=seed, max_iter=max_iter, tol=tol, sparseness=sparseness)
         for k, n_components in zip(components, sizes, strict=True):
             model = fitted[min(n_components, len(X_train))]
-            table1[method, str(k)] = {
+            table1[str(k)] = {
                 f"nmse_{split}": nmse(X, model.reconstruct(model.encode(X)))
                 for split, X in (("train", X_train), ("test", X_test))
             }
             if k != "all" and int(k) in predict_components:
-                table2[method, str(k)] = _predicted(data, model, X_train, X_test, measured)
-    order = [(m, str(k)) for m in methods for k in components]
-    return (
-        pd.DataFrame([{"method": m, "components": k, **table1[m, k]} for m, k in order]),
-        pd.DataFrame([{"method": m, "components": k, **table2[m, k]} for m, k in order if (m, k) in table2]),
-    )
+                table2[str(k)] = _predicted(data, model, X_train, X_test, measured)
+    return table1, table2
 
 
 def _predicted(data: MultimodalData, model: _Method, X_train, X_test, measured) -> dict[str, float]:

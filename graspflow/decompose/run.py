@@ -361,7 +361,9 @@ def temporal_synergies(
     return result
 
 
-def multimodal_tables(frame: pd.DataFrame, shapes: dict, cfg: MultimodalConfig, seed: int, progress) -> DecomposeResult:
+def multimodal_tables(
+    frame: pd.DataFrame, shapes: dict, cfg: MultimodalConfig, seed: int, progress, executor=None
+) -> DecomposeResult:
     train = (frame["split"] == "train").to_numpy()
     data = mm.stack_modalities(frame, shapes, cfg.weights, train)
     table1, table2 = mm.sweep(
@@ -373,6 +375,7 @@ def multimodal_tables(frame: pd.DataFrame, shapes: dict, cfg: MultimodalConfig, 
         max_iter=cfg.max_iter,
         tol=cfg.tol,
         sparseness=cfg.sparseness,
+        executor=executor,
         progress=progress,
     )
     for split in ("train", "test"):
