@@ -188,7 +188,7 @@ def run(ctx: StageContext) -> StageResult:
 
 STAGE = Stage(
     name="map",
-    code_version="12",
+    code_version="13",
     section=MapConfig,
     reads=reads,
     writes=Outputs(tables=MAP_TABLES, files=(RENDERED,)),

@@ -406,3 +406,57 @@ def test_the_compiled_small_system_solver_matches_numpy():
     rhs = rng.normal(size=(7, 5, 4))
     expected = np.linalg.solve(systems, rhs[..., None])[..., 0]
     np.testing.assert_allclose(solve_spd(systems, rhs), expected, rtol=1e-9, atol=1e-12)
+
+
+def test_one_compiled_digit_iteration_is_the_damped_projected_gauss_newton_step():
+    """``propose``: each digit's step solves (J'J + lambda I) s = -J'r over its real coordinates that are not
+    held (at a limit, pushed outward: step 0), clipped into the bounds; ``judge`` keeps a trial that lowers a
+    digit's cost (damping / 3) and rejects one that raises it (damping x 4)."""
+    from graspflow.robot.digit_steps import judge, propose
+
+    rng = np.random.default_rng(8)
+    batch, digits, width = 3, 2, 3
+    real = np.array([[True, True, True], [True, True, False]])  # digit 1: two coordinates and a padding cell
+    lower, upper = np.where(real, -1.0, 0.0), np.where(real, 1.0, 0.0)
+    jac = rng.normal(size=(batch, digits, 3, width)) * real[None, :, None, :]
+    residual = rng.normal(size=(batch, digits, 3))
+    zb = rng.uniform(-0.5, 0.5, (batch, digits, width)) * real
+    zb[0, 0, 1] = -1.0  # at its lower limit ...
+    jac[0, 0, :, 1] = residual[0, 0] / np.linalg.norm(residual[0, 0])  # ... its gradient > 0: pushed outward
+    damping = rng.uniform(0.01, 0.1, (batch, digits))
+    done = np.zeros((batch, digits), dtype=bool)
+    done[2] = True  # a posture already settled: left alone
+    cost = np.full((batch, digits), 1e6)
+    trial, step, moving = propose(
+        jac, residual, zb, np.zeros_like(zb), 0.0, damping, done, cost, real, lower, upper, 0.0
+    )
+    assert moving and not done[:2].any()
+    for b in range(2):
+        for d in range(digits):
+            J, r = jac[b, d], residual[b, d]
+            held = (np.arange(width) == 1) & ((b, d) == (0, 0))
+            free = real[d] & ~held
+            expected = np.zeros(width)
+            H = J[:, free].T @ J[:, free] + damping[b, d] * np.eye(free.sum())
+            expected[free] = -np.linalg.solve(H, J[:, free].T @ r)
+            np.testing.assert_allclose(step[b, d], expected, atol=1e-9)
+            np.testing.assert_allclose(trial[b, d], np.clip(zb[b, d] + expected, lower[d], upper[d]), atol=1e-9)
+    np.testing.assert_array_equal(step[2], 0.0)
+    np.testing.assert_array_equal(trial[2], zb[2])
+    # judge: tips at the targets lower digit 0's cost; tips far off raise digit 1's
+    targets = rng.normal(size=(batch, digits, 3))
+    trial_positions = targets.copy()
+    trial_positions[:, 1] += 10.0
+    weights, before = np.ones(digits), damping.copy()
+    cost = np.sum(residual**2, axis=2)
+    positions, new_jac = np.zeros_like(targets), jac.copy()
+    judge(trial, step, trial_positions, jac * 2, targets, weights, np.zeros_like(zb), 0.0, 0.0, zb, positions, new_jac,
+          residual, cost, damping, done)  # fmt: skip
+    np.testing.assert_array_equal(zb[:2, 0], trial[:2, 0])
+    np.testing.assert_array_equal(positions[:2, 0], targets[:2, 0])
+    np.testing.assert_allclose(damping[:2, 0], before[:2, 0] / 3)
+    np.testing.assert_allclose(damping[:2, 1], before[:2, 1] * 4)
+    np.testing.assert_array_equal(damping[2], before[2])  # done digits untouched
+    assert not done[:2].any()  # neither settled (the tolerance test at the next iteration's start ends digit 0)
+    np.testing.assert_allclose(cost[:2, 0], 0.0)
+    np.testing.assert_allclose(residual[:2, 0], 0.0)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from graspflow.robot.digit_steps import judge, load_kernels, propose
 from graspflow.robot.hand import RobotHand
 from graspflow.robot.separation import SelfContacts
 from graspflow.robot.steps import DigitBlocks, bounded_step
@@ -92,6 +93,7 @@ class TipSolver:
         self._independent_digits = np.array_equal(self.objective.rows, np.eye(len(hand.site_ids))) and not shared
         if self._independent_digits:
             self._blocks = DigitBlocks(self._digit_coordinates, self._free, self._lower, self._upper)
+            load_kernels(*self._blocks.index.shape)
         self._reweight_blocks()
         self._samples = None
         self._tip_trees = None
@@ -317,52 +319,25 @@ class TipSolver:
         damping = np.full(cost.shape, opts.damping**2)
         done = np.zeros(cost.shape, dtype=bool) if digits is None else ~np.asarray(digits, dtype=bool)
         trial_positions, trial_jac = positions.copy(), jac.copy()
+        if anchor is None:
+            anchor = np.zeros_like(zb)
         iterations = 0
         for iterations in range(1, opts.max_iterations + 1):  # noqa: B007 (the count is returned)
             if not mu:
                 done |= np.max(np.abs(residual), axis=2) < opts.tolerance
-            moving = np.flatnonzero(~done.all(axis=1))
-            if not len(moving):
+            trial, step, moving = propose(
+                jac, residual, zb, anchor, mu, damping, done, cost, blocks.real, blocks.lower, blocks.upper, opts.settle
+            )
+            if not moving:
                 break
-            # the linear algebra of the postures still moving only: a batch's slowest posture would
-            # otherwise cost every posture of the batch an iteration
-            jac_m = jac[moving]
-            transposed = jac_m.swapaxes(2, 3)
-            gradient = (transposed @ residual[moving][..., None])[..., 0]
-            hessian = transposed @ jac_m
-            if mu:
-                gradient = gradient + mu * (zb[moving] - anchor[moving])
-                hessian = hessian + mu * blocks.eye
-            step_m = blocks.steps(hessian, gradient, damping[moving], zb[moving])
-            # settled already: the Gauss-Newton model of the next step promises less than the settle
-            # fraction (a warm-started frame after its first step), so its tips need not be evaluated
-            promised = -np.sum(step_m * (gradient + 0.5 * (hessian @ step_m[..., None])[..., 0]), axis=2)
-            done[moving] |= promised <= opts.settle * cost[moving]
-            step = np.zeros_like(zb)
-            step[moving] = step_m
-            step[done] = 0.0
-            moving = np.flatnonzero(~done.all(axis=1))
-            if not len(moving):
-                break
-            trial = np.clip(zb + step, blocks.lower, blocks.upper) * blocks.real
             trial_z = z.copy()
             trial_z[:, blocks.coordinates] = trial[:, blocks.real]
-            self._evaluate(trial_z, moving, trial_positions, trial_jac)
-            trial_residual = weights * (trial_positions - target_rows)
-            trial_cost = np.sum(trial_residual**2, axis=2)
-            if mu:
-                trial_cost = trial_cost + mu * np.sum((trial - anchor) ** 2, axis=2)
-            better = (trial_cost < cost) & ~done
-            gain = cost - trial_cost
-            zb[better], residual[better], jac[better] = trial[better], trial_residual[better], trial_jac[better]
-            positions[better] = trial_positions[better]
-            cost[better] = trial_cost[better]
+            self._evaluate(trial_z, np.flatnonzero(~done.all(axis=1)), trial_positions, trial_jac)
+            judge(
+                trial, step, trial_positions, trial_jac, target_rows, self.objective.weights, anchor, mu, opts.settle,
+                zb, positions, jac, residual, cost, damping, done,
+            )  # fmt: skip
             z[:, blocks.coordinates] = zb[:, blocks.real]
-            damping[better] = np.maximum(damping[better] / 3.0, 1e-12)
-            damping[~better & ~done] *= 4.0
-            # a local minimum (an unreachable target): the step no longer lowers the cost noticeably
-            settled = better & ((np.max(np.abs(step), axis=2) < 1e-9) | (gain <= opts.settle * cost))
-            done |= settled | (damping > 1e2)
         self._last = (z.copy(), positions, jac)
         return z, iterations
 

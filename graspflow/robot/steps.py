@@ -1,9 +1,9 @@
 """Damped projected Gauss-Newton steps for the tip solvers (:mod:`graspflow.robot.retarget`).
 
 A coordinate at a limit whose gradient points outward is held there for the step (Bertsekas' projected
-Newton method). For the batched digit solver a held or padding coordinate gets a stiff diagonal
-instead of being taken out, so that every digit of every posture keeps one fixed-size system; those
-small symmetric positive definite systems are solved by a compiled batched Cholesky.
+Newton method). For the batched digit solver (:mod:`graspflow.robot.digit_steps`) a held or padding
+coordinate gets a stiff diagonal instead of being taken out, so that every digit of every posture keeps
+one fixed-size system; those small symmetric positive definite systems are solved by a compiled Cholesky.
 """
 
 from __future__ import annotations
@@ -31,20 +31,6 @@ class DigitBlocks:
         self.coordinates = np.asarray(free)[self.index[self.real]]  # row-major order of the real cells
         self.lower = np.where(self.real, np.append(lower, 0.0)[self.index], 0.0)
         self.upper = np.where(self.real, np.append(upper, 0.0)[self.index], 0.0)
-        self.eye = np.eye(width)[None] * self.real[:, :, None]
-        self.identity = np.eye(width)
-        self.lower_reached, self.upper_reached = self.lower + 1e-12, self.upper - 1e-12
-        solve_spd(self.identity[None], np.zeros((1, width)))  # load the compiled solver now, not in a solve
-
-    def steps(self, hessian, gradient, damping, z) -> np.ndarray:
-        """Damped projected Gauss-Newton steps (n, K): a coordinate at a limit whose gradient points
-        outward is held there, as in Bertsekas' projected Newton method."""
-        held = ((z <= self.lower_reached) & (gradient > 0)) | ((z >= self.upper_reached) & (gradient < 0))
-        # A held (or padding) coordinate gets no gradient and a stiff diagonal: its step is nil, and the
-        # others solve as if it were taken out.
-        diagonal = damping[..., None] + HELD_STIFFNESS * (held | ~self.real)
-        system = hessian + diagonal[..., None] * self.identity
-        return -solve_spd(system, gradient * ~held)
 
 
 def solve_spd(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
