@@ -302,9 +302,11 @@ class TipSolver:
         z = np.array(z, dtype=float)
         batch = len(z)
         weights = self.objective.weights[None, :, None]
-        zb = z[:, self._free][:, blocks.index_or_zero] * blocks.real
+        # C-ordered arrays throughout: the compiled halves are specialised (and cached) for that layout alone
+        target_rows = np.ascontiguousarray(target_rows, dtype=float)
+        zb = np.ascontiguousarray(z[:, self._free][:, blocks.index_or_zero] * blocks.real)
         if anchor is not None:
-            anchor = anchor[:, blocks.index_or_zero] * blocks.real
+            anchor = np.ascontiguousarray(anchor[:, blocks.index_or_zero] * blocks.real)
         if self._last is not None and np.array_equal(self._last[0], z):
             # a warm start from the last solution (a sequence's previous frame): its tips and Jacobians hold
             positions, jac = self._last[1].copy(), self._last[2].copy()
