@@ -397,7 +397,7 @@ def test_a_left_model_is_the_mirror_of_its_right_one(menagerie_root, name):
 
 def test_the_compiled_small_system_solver_matches_numpy():
     """The retargeting's batched Cholesky solve against numpy's LU, stiff held diagonals included."""
-    from graspflow.robot.steps import HELD_STIFFNESS, solve_spd
+    from graspflow.robot.steps import HELD_STIFFNESS, cholesky_solve
 
     rng = np.random.default_rng(5)
     factors = rng.normal(size=(7, 5, 4, 4))
@@ -405,7 +405,8 @@ def test_the_compiled_small_system_solver_matches_numpy():
     systems[2, 1, 3, 3] += HELD_STIFFNESS
     rhs = rng.normal(size=(7, 5, 4))
     expected = np.linalg.solve(systems, rhs[..., None])[..., 0]
-    np.testing.assert_allclose(solve_spd(systems, rhs), expected, rtol=1e-9, atol=1e-12)
+    solved = cholesky_solve(systems.reshape(-1, 4, 4), rhs.reshape(-1, 4)).reshape(rhs.shape)
+    np.testing.assert_allclose(solved, expected, rtol=1e-9, atol=1e-12)
 
 
 def test_one_compiled_digit_iteration_is_the_damped_projected_gauss_newton_step():

@@ -3,8 +3,8 @@
 Each digit of each posture is its own small least-squares problem (n_postures x n_digits of them, K
 coordinates each, zero-padded). The kinematics run in MuJoCo between the two halves of an iteration:
 :func:`propose` turns each digit's residual and Jacobian into a damped projected Gauss-Newton step and
-its trial coordinates, :func:`judge` accepts or rejects each trial. For the one posture of a warm-started
-frame, numpy's per-call overhead on these 4 x 4 systems was most of the solver's time.
+its trial coordinates, :func:`judge` accepts or rejects each trial. Compiled, because a warm-started frame is
+one posture of 4 x 4 systems, on which numpy's per-call overhead would be most of the solver's time.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from graspflow.robot.steps import HELD_STIFFNESS, _cholesky_solve
+from graspflow.robot.steps import HELD_STIFFNESS, cholesky_solve
 
 
 @njit(cache=True)
@@ -54,7 +54,8 @@ def propose(jac, residual, zb, anchor, mu, damping, done, cost, real, lower, upp
                     gradient[i] += mu * (zb[b, d, i] - anchor[b, d, i])
                     if real[d, i]:
                         hessian[i, i] += mu
-            # a coordinate at a limit whose gradient points outward is held there (steps.DigitBlocks.steps)
+            # a coordinate at a limit whose gradient points outward is held there for this step, by a stiff
+            # diagonal and no gradient, as the padding is: every digit keeps one K x K system
             for i in range(width):
                 z = zb[b, d, i]
                 held = (z <= lower[d, i] + 1e-12 and gradient[i] > 0) or (z >= upper[d, i] - 1e-12 and gradient[i] < 0)
@@ -62,7 +63,7 @@ def propose(jac, residual, zb, anchor, mu, damping, done, cost, real, lower, upp
                     system[0, i, j] = hessian[i, j]
                 system[0, i, i] += damping[b, d] + (HELD_STIFFNESS if held or not real[d, i] else 0.0)
                 rhs[0, i] = 0.0 if held else gradient[i]
-            solved = _cholesky_solve(system, rhs)
+            solved = cholesky_solve(system, rhs)
             promised = 0.0
             for i in range(width):
                 curvature = 0.0

@@ -33,21 +33,11 @@ class DigitBlocks:
         self.upper = np.where(self.real, np.append(upper, 0.0)[self.index], 0.0)
 
 
-def solve_spd(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """``np.linalg.solve`` for a batch (..., K, K) of small symmetric positive definite systems, by
-    Cholesky in compiled code: for the handful of 4 x 4 systems of one posture, numpy's per-call
-    overhead is most of the cost."""
-    shape = rhs.shape
-    k = shape[-1]
-    out = _cholesky_solve(
-        np.ascontiguousarray(systems, dtype=np.float64).reshape(-1, k, k),
-        np.ascontiguousarray(rhs, dtype=np.float64).reshape(-1, k),
-    )
-    return out.reshape(shape)
-
-
 @njit(cache=True)
-def _cholesky_solve(systems, rhs):  # pragma: no cover - compiled
+def cholesky_solve(systems, rhs):  # pragma: no cover - compiled
+    """Solutions (count, K) of the symmetric positive definite systems ``systems`` (count, K, K) with right-hand
+    sides ``rhs`` (count, K), by Cholesky: for the 4 x 4 systems of one posture's digits numpy's per-call
+    overhead would be most of the cost."""
     count, k = rhs.shape
     out = np.empty((count, k))
     lower = np.empty((k, k))
